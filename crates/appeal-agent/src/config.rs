@@ -34,7 +34,9 @@ pub struct AgentConfig {
     pub backoff_distance: f64,
     /// Time bound of a whole navigation task: `task_time_base + task_time_per_metre × path
     /// length` seconds, after which it fails with Timeout. Defaults 60 s + 5 s/m — ten times
-    /// slower than the robot normally is, so only a hopeless task hits it.
+    /// slower than the robot normally is, so only a hopeless task hits it. When the execution
+    /// layer shuts a gap and the way gets longer, the bound starts afresh for the new way, up to
+    /// three times the first.
     pub task_time_base: f64,
     pub task_time_per_metre: f64,
     /// The MDP planner's cost map (robot radius, clearance preference).

@@ -139,7 +139,7 @@ impl NavDomain<'_> {
         if here.distance(goal) <= config.goal_tolerance {
             return Method::new("arrived", Vec::new()).into();
         }
-        let path = match self.policy.path_from(here) {
+        let path = match self.policy.path_from_standing(here, STANDING_SNAP) {
             Ok(p) => p,
             Err(_) => return Expansion::Fail(Failure::NoPath),
         };
@@ -204,7 +204,10 @@ impl NavDomain<'_> {
 impl NavDomain<'_> {
     /// Whether the policy's path from the robot still passes within [`OFF_THE_WAY`] of `target`.
     fn on_the_way(&self, target: Vec2) -> bool {
-        let Ok(path) = self.policy.path_from(self.pose.position()) else {
+        let Ok(path) = self
+            .policy
+            .path_from_standing(self.pose.position(), STANDING_SNAP)
+        else {
             return false;
         };
         let s = path.project(target);
@@ -212,6 +215,13 @@ impl NavDomain<'_> {
             .is_some_and(|q| q.distance(target) <= OFF_THE_WAY)
     }
 }
+
+/// How far (m) the robot's position may be from a cell the policy can plan from when it lies in
+/// an obstacle cell of the policy: one seen there before and not yet cleared from this policy
+/// (see [`Policy::path_from_standing`](appeal_mdp::Policy::path_from_standing)). Found with
+/// `appeal stress`: a person standing by the goal kept every recomputed policy from being adopted
+/// and the old one had the robot's own cell occupied — the task failed with no path.
+const STANDING_SNAP: f64 = 0.5;
 
 /// An ApproachPoint target farther than this from the policy's path (m) is off the way.
 const OFF_THE_WAY: f64 = 1.0;

@@ -82,6 +82,8 @@ struct Active {
     from: Pose2,
     started: Duration,
     deadline: Duration,
+    /// The time bound the task started with; see [`Executive::shut_gap_ahead`].
+    bound: Duration,
     approaches: usize,
     recoveries: usize,
     distance: f64,
@@ -263,7 +265,9 @@ impl Executive {
             match step {
                 Step::Execute { id, task } => {
                     self.open_approach_if_new(&mut a, id, obs, events);
-                    a.running = Some((id, instantiate(&task)));
+                    let grid = self.world.grid();
+                    let shut: Vec<Vec2> = a.shut.iter().map(|&c| grid.to_world(c)).collect();
+                    a.running = Some((id, instantiate(&task, shut)));
                 }
                 Step::Waiting { .. } => {
                     self.active = Some(a);
@@ -298,7 +302,8 @@ impl Executive {
         let Some(wm) = self.world_model.as_mut() else {
             return;
         };
-        let changes = wm.observe(obs.stamp, self.pose, std_dev, &obs.scan);
+        let footprint = self.world.behaviour().config().dwa.robot_radius;
+        let changes = wm.observe(obs.stamp, self.pose, std_dev, &obs.scan, footprint);
         let Some(a) = self.active.as_mut() else {
             return;
         };
@@ -384,6 +389,7 @@ impl Executive {
         };
         let started = std::time::Instant::now();
         let grid = self.world.grid();
+        let res = grid.resolution();
         let seen: Vec<Vec2> = wm.obstacles().iter().map(|&c| grid.to_world(c)).collect();
         if seen.is_empty() {
             return;
@@ -394,7 +400,6 @@ impl Executive {
         };
         let behaviour = self.world.behaviour();
         let need = behaviour.config().dwa.floor_radius() + 0.03;
-        let res = grid.resolution();
         let mut plug = Vec::new();
         let mut s = 0.0;
         while s <= AHEAD.min(path.length()) {
@@ -405,10 +410,13 @@ impl Executive {
             if q.distance(here) < NEAR {
                 continue;
             }
+            // To the seen cell's near edge, not its centre: the wall's clearance is to its
+            // surface too, and a gap measured a cell too wide is one the robot fails in.
             let to_seen = seen
                 .iter()
                 .map(|&o| o.distance(q))
-                .fold(f64::INFINITY, f64::min);
+                .fold(f64::INFINITY, f64::min)
+                - 0.5 * res;
             let to_wall = behaviour.clearance().at(q);
             // The gap between a seen obstacle and the wall across it, if q lies in one.
             if to_seen < need + 0.2 && to_seen + to_wall < 2.0 * need {
@@ -438,6 +446,15 @@ impl Executive {
         let mut p = (*a.policy).clone();
         let kind = match p.add_obstacles(&plug) {
             Ok(_) if p.path_from(here).is_ok() => {
+                // The other way may be far longer: the time bound starts afresh for it from
+                // here, up to three times the task's first bound, so a task still ends.
+                if let Ok(way) = p.path_from(here) {
+                    let config = self.world.config();
+                    let fresh = config.task_time_base + config.task_time_per_metre * way.length();
+                    let cap = a.started + 3 * a.bound;
+                    let fresh = self.now + Duration::from_secs_f64(fresh);
+                    a.deadline = a.deadline.max(fresh.min(cap));
+                }
                 a.policy = Arc::new(p);
                 a.shut.extend_from_slice(&plug);
                 "gap shut".to_owned()
@@ -499,6 +516,7 @@ impl Executive {
                         from: self.pose,
                         started: self.now,
                         deadline: self.now + Duration::from_secs_f64(bound),
+                        bound: Duration::from_secs_f64(bound),
                         approaches: 0,
                         recoveries: 0,
                         distance: 0.0,
@@ -652,10 +670,13 @@ impl Executive {
     }
 }
 
-/// The behaviour-layer task for an elementary navigation task.
-fn instantiate(task: &NavTask) -> Box<dyn ElementaryTask + Send> {
+/// The behaviour-layer task for an elementary navigation task. SetTarget's local planning keeps
+/// out of the gaps this task has shut (`shut`, map frame): the scan shows them open.
+fn instantiate(task: &NavTask, shut: Vec<Vec2>) -> Box<dyn ElementaryTask + Send> {
     match *task {
-        NavTask::SetTarget { target, precision } => Box::new(SetTarget::new(target, precision)),
+        NavTask::SetTarget { target, precision } => {
+            Box::new(SetTarget::new(target, precision).keep_out(shut))
+        }
         NavTask::TurnTo { point } => Box::new(TurnTo::new(point)),
         NavTask::MoveForward { distance } => Box::new(MoveForward::new(distance)),
         NavTask::MoveBackward { distance } => Box::new(MoveBackward::new(distance)),

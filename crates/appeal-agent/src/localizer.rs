@@ -99,6 +99,7 @@ impl Default for LocalizationConfig {
             ..McLParams::default()
         };
         p.recovery.alpha_slow = 0.0;
+        p.sensor.beam_skip.enabled = true;
         LocalizationConfig::MonteCarlo(Box::new(p))
     }
 }

@@ -55,6 +55,9 @@ pub(crate) struct WorldModel {
     last: Option<Duration>,
     /// Cells cleared since the policy was last recomputed for them.
     pending_clear: bool,
+    /// Cells under the robot cleared: the policy is recomputed at once (see
+    /// [`MapUpdate::clear_footprint`]).
+    urgent_clear: bool,
     last_clear: Option<Duration>,
 }
 
@@ -67,27 +70,39 @@ impl WorldModel {
             update,
             last: None,
             pending_clear: false,
+            urgent_clear: false,
             last_clear: None,
         })
     }
 
     /// Integrates the scan when it is time and the estimate is good enough.
+    ///
+    /// Whatever was seen within `footprint` (m) of the robot is cleared at every call.
     pub fn observe(
         &mut self,
         now: Duration,
         pose: Pose2,
         std_dev: Option<[f64; 3]>,
         scan: &LaserScan,
+        footprint: f64,
     ) -> Option<Changes> {
         let due = self
             .last
             .is_none_or(|t| (now.saturating_sub(t)).as_secs_f64() >= self.config.period);
         let confident = std_dev.is_none_or(|s| s[0].max(s[1]) <= self.config.max_position_std);
-        if !due || !confident {
-            return None;
+        let mut changes = Changes::default();
+        if due && confident {
+            self.last = Some(now);
+            changes = self.update.integrate(pose, scan);
         }
-        self.last = Some(now);
-        let changes = self.update.integrate(pose, scan);
+        let integrated = changes.cleared.len();
+        if confident {
+            self.update
+                .clear_footprint(pose.position(), footprint, &mut changes);
+        }
+        if changes.cleared.len() > integrated {
+            self.urgent_clear = true;
+        }
         if !changes.cleared.is_empty() {
             self.pending_clear = true;
         }
@@ -99,8 +114,9 @@ impl WorldModel {
         let due = self
             .last_clear
             .is_none_or(|t| now.saturating_sub(t).as_secs_f64() >= self.config.clear_period);
-        if self.pending_clear && due {
+        if self.pending_clear && (due || self.urgent_clear) {
             self.pending_clear = false;
+            self.urgent_clear = false;
             self.last_clear = Some(now);
             true
         } else {

@@ -34,6 +34,8 @@ pub struct SetTarget {
     /// Recently seen new scan points (map frame) with their stamps, for local planning.
     memory: VecDeque<(Duration, Vec2)>,
     memory_points: Vec<Vec2>,
+    /// Points local planning keeps clear of as if seen (map frame); see [`SetTarget::keep_out`].
+    keep_out: Vec<Vec2>,
     /// Set while the robot backs out of an obstacle's margin (see [`Escape`]).
     escape: Option<Escape>,
 }
@@ -110,8 +112,19 @@ impl SetTarget {
             decision: None,
             memory: VecDeque::new(),
             memory_points: Vec::new(),
+            keep_out: Vec::new(),
             escape: None,
         }
+    }
+
+    /// Local planning (and the test whether the straight line is clear) treats `points` (map
+    /// frame) as obstacles it has seen. For what the execution layer knows the robot cannot pass:
+    /// a gap it failed in and shut in its own plan. Local planning would otherwise lead straight
+    /// back into it, since the scan shows the gap open. The dynamic window does not see them: they
+    /// steer, they do not stop the robot.
+    pub fn keep_out(mut self, points: Vec<Vec2>) -> Self {
+        self.keep_out = points;
+        self
     }
 
     pub fn target(&self) -> Vec2 {
@@ -184,7 +197,8 @@ impl SetTarget {
         let pos = p.pose.position();
         let t = self.target - pos;
         let len2 = t.norm_squared().max(1e-12);
-        self.memory.iter().all(|&(_, w)| {
+        let memory = self.memory.iter().map(|&(_, w)| w);
+        memory.chain(self.keep_out.iter().copied()).all(|w| {
             let q = w - pos;
             let along = (q.dot(t) / len2).clamp(0.0, 1.0);
             let d2 = (q - t * along).norm_squared();
@@ -250,6 +264,7 @@ impl SetTarget {
 fn segment_clear(
     ctx: &BehaviourContext,
     memory: &VecDeque<(Duration, Vec2)>,
+    keep_out: &[Vec2],
     a: Vec2,
     b: Vec2,
     thr: f64,
@@ -266,7 +281,8 @@ fn segment_clear(
     }
     let t = b - a;
     let len2 = t.norm_squared().max(1e-12);
-    memory.iter().all(|&(_, w)| {
+    let memory = memory.iter().map(|&(_, w)| w);
+    memory.chain(keep_out.iter().copied()).all(|w| {
         let q = w - a;
         let along = (q.dot(t) / len2).clamp(0.0, 1.0);
         (q - t * along).norm_squared() >= thr * thr
@@ -317,6 +333,7 @@ impl ElementaryTask for SetTarget {
                 self.memory_points.clear();
                 self.memory_points
                     .extend(self.memory.iter().map(|&(_, w)| w));
+                self.memory_points.extend_from_slice(&self.keep_out);
                 self.plan = self
                     .planner
                     .plan(ctx, p.pose, &self.memory_points, self.target);
@@ -328,11 +345,11 @@ impl ElementaryTask for SetTarget {
                 // be entered at an angle.
                 let here = self.clearance_at(ctx, pos);
                 let thr = cfg.dwa.floor_radius().min(here - 0.01);
-                let memory = &self.memory;
+                let (memory, keep_out) = (&self.memory, &self.keep_out);
                 let min = MIN_HEADING_DISTANCE.min(cfg.local.lookahead);
                 self.heading_point =
                     plan.visible_lookahead_point(pos, cfg.local.lookahead, SIGHT_STEP, |q| {
-                        q.distance(pos) < min || segment_clear(ctx, memory, pos, q, thr)
+                        q.distance(pos) < min || segment_clear(ctx, memory, keep_out, pos, q, thr)
                     });
                 remaining = plan.remaining_length(pos) + plan.end_distance;
             }

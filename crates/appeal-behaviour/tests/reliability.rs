@@ -198,3 +198,71 @@ fn with_boxes(map: &OccupancyGrid, centres: &[Vec2]) -> OccupancyGrid {
     }
     world
 }
+
+/// Stress, office 9: a box in a 1.65 m corridor leaves a 0.65 m gap on either side, neither of
+/// which the robot got through. The execution layer shuts such a gap in its plan, but SetTarget's
+/// local planning saw it open in the scan and led the robot straight back into it until the task
+/// ran out of time. Points it is told to keep out of steer its local plan: with one gap kept out,
+/// it passes the box through the other.
+#[test]
+fn local_planning_keeps_out_of_a_gap_it_is_told_is_shut() {
+    // A 10 m × 2 m corridor (walls 0.5 m thick), a 0.5 m × 0.4 m box in its middle: gaps of 0.8 m.
+    let map = draw(
+        &[
+            "######################",
+            "#....................#",
+            "#....................#",
+            "#....................#",
+            "#....................#",
+            "######################",
+        ],
+        0.5,
+        0.05,
+    );
+    let mut world = map.clone();
+    let (bx, by) = (5.5, 1.5);
+    fill(&mut world, bx - 0.25, by - 0.2, bx + 0.25, by + 0.2);
+    let sim = SimConfig::noiseless();
+    let ctx = context(&map, &sim);
+    // A disc of radius 0.1 m at the middle of a gap, sampled every 5 cm.
+    let plug = |y: f64| {
+        let mut points = Vec::new();
+        for i in -2..=2 {
+            for j in -2..=2 {
+                let p = Vec2::new(bx + 0.05 * i as f64, y + 0.05 * j as f64);
+                if p.distance(Vec2::new(bx, y)) <= 0.1 {
+                    points.push(p);
+                }
+            }
+        }
+        points
+    };
+    let upper = by + 0.2 + 0.4;
+    let lower = by - 0.2 - 0.4;
+    for (shut, below) in [(upper, true), (lower, false)] {
+        let mut task = SetTarget::new(Vec2::new(1.5, by), 0.5).keep_out(plug(shut));
+        let start = Pose2::new(9.5, by, std::f64::consts::PI);
+        let r = drive_in(&world, &ctx, &sim, start, 1, PoseSource::Truth, &mut task);
+        assert_eq!(
+            r.outcome.status,
+            TaskStatus::Done,
+            "gap at y = {shut} kept out: ended at {:?}",
+            r.path.last()
+        );
+        assert!(!r.collided);
+        // Where the robot passed the box.
+        let beside = r
+            .path
+            .iter()
+            .filter(|p| (p.x - bx).abs() < 0.1)
+            .map(|p| p.y)
+            .collect::<Vec<_>>();
+        assert!(!beside.is_empty());
+        let passed_below = beside.iter().all(|&y| y < by);
+        let passed_above = beside.iter().all(|&y| y > by);
+        assert!(
+            if below { passed_below } else { passed_above },
+            "gap at y = {shut} kept out, but the robot passed the box at y = {beside:?}"
+        );
+    }
+}

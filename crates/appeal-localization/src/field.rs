@@ -117,12 +117,28 @@ impl LikelihoodField {
         }
     }
 
-    fn make_table(&mut self, range_max: f64) {
+    /// ln p of a beam ending `d` metres from the nearest obstacle surface (for the current
+    /// table's range): what [`log_p_at`](Self::log_p_at) returns there, up to the cell size.
+    pub fn log_p_at_distance(&self, d: f64) -> f32 {
+        let (norm, rand, k) = self.components(self.table_range);
+        (norm * (k * d * d).exp() + rand).ln() as f32
+    }
+
+    /// The hit component's normalizer, the random component's density and the Gaussian's
+    /// exponent factor, for sensors reaching `range_max`.
+    fn components(&self, range_max: f64) -> (f64, f64, f64) {
         let s = &self.sensor;
-        let res = self.geometry.resolution;
         let norm = s.z_hit / (s.sigma_hit * (2.0 * std::f64::consts::PI).sqrt());
-        let rand = s.z_rand / range_max;
-        let k = -0.5 / (s.sigma_hit * s.sigma_hit);
+        (
+            norm,
+            s.z_rand / range_max,
+            -0.5 / (s.sigma_hit * s.sigma_hit),
+        )
+    }
+
+    fn make_table(&mut self, range_max: f64) {
+        let res = self.geometry.resolution;
+        let (norm, rand, k) = self.components(range_max);
         // Scored by the distance to the nearest obstacle *surface*, not to the nearest occupied
         // cell as in Table 6.3: there every end point inside a wall scores best, however deep, so
         // with walls several cells thick the posterior leans into the walls the robot sees (with a

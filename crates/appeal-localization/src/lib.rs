@@ -43,7 +43,7 @@ pub use map_update::{Changes, MapUpdate, MapUpdateParams};
 pub use mapping::{LogOddsGrid, MappingError, MappingParams, build_map};
 pub use mcl::MonteCarloLocalizer;
 pub use params::{
-    KldParams, MAX_PARTICLES, McLParams, MeasurementModel, MotionParams, RecoveryParams,
-    SensorParams, StartSpread,
+    BeamSkipParams, KldParams, MAX_PARTICLES, McLParams, MeasurementModel, MotionParams,
+    RecoveryParams, SensorParams, StartSpread,
 };
 pub use replay::{OdometryNoise, noisy_odometry};

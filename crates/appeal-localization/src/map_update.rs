@@ -19,7 +19,7 @@
 use crate::error::{LocalizationError, ParamsError};
 use crate::mapping::logit;
 use crate::raytrace::traverse;
-use appeal_core::{LaserScan, Pose2};
+use appeal_core::{LaserScan, Pose2, Vec2};
 use appeal_map::distance::{DistanceField, Obstacles};
 use appeal_map::{Cell, GridGeometry, Occupancy, OccupancyGrid};
 use serde::{Deserialize, Serialize};
@@ -322,6 +322,49 @@ impl MapUpdate {
         changes.cleared.sort_unstable();
         changes
     }
+
+    /// Clears every cell whose centre lies within `radius` of `centre` (map frame): where the
+    /// robot stands nothing is, whatever the laser said before — as ROS costmaps clear the
+    /// robot's footprint. (A person who stood there, a beam that ended there from a slightly
+    /// wrong pose: left in, the robot's own cell is an obstacle and the planner has no path from
+    /// it.) Appends the reported cells that cleared to `changes`.
+    pub fn clear_footprint(&mut self, centre: Vec2, radius: f64, changes: &mut Changes) {
+        if !(centre.is_finite() && radius.is_finite() && radius >= 0.0) {
+            return;
+        }
+        let g = &self.geometry;
+        let res = g.resolution;
+        let r = (radius / res).ceil() as i64 + 1;
+        let Some(c) = g.to_cell(centre) else {
+            return;
+        };
+        let before = changes.cleared.len();
+        for dy in -r..=r {
+            for dx in -r..=r {
+                let (x, y) = (c.x as i64 + dx, c.y as i64 + dy);
+                if !g.contains(x, y) {
+                    continue;
+                }
+                let cell = Cell::new(x as usize, y as usize);
+                if g.to_world(cell).distance(centre) > radius {
+                    continue;
+                }
+                let k = g.index(cell);
+                if !self.live[k] {
+                    continue;
+                }
+                self.l[k] = self.l[k].min(0.0);
+                if self.reported[k] {
+                    self.reported[k] = false;
+                    self.grid.set(cell, Occupancy::Free);
+                    changes.cleared.push(cell);
+                }
+            }
+        }
+        if changes.cleared.len() > before {
+            changes.cleared.sort_unstable();
+        }
+    }
 }
 
 #[cfg(test)]
@@ -345,6 +388,31 @@ mod tests {
             range_max: 8.0,
             ranges: vec![range; 11],
         }
+    }
+
+    #[test]
+    fn what_was_seen_where_the_robot_stands_is_cleared() {
+        let g = corridor();
+        let mut mu = MapUpdate::new(&g, MapUpdateParams::default()).unwrap();
+        let pose = Pose2::new(1.0, 1.0, 0.0);
+        let mut seen = mu.integrate(pose, &scan_ahead(2.0)).newly_occupied;
+        seen.extend(mu.integrate(pose, &scan_ahead(2.0)).newly_occupied);
+        assert!(!seen.is_empty());
+        // The robot now stands where the box was seen (it was a person, and walked on).
+        let mut ch = Changes::default();
+        mu.clear_footprint(Vec2::new(3.0, 1.0), 0.25, &mut ch);
+        seen.sort_unstable();
+        seen.dedup();
+        assert_eq!(ch.cleared, seen);
+        assert_eq!(mu.unexpected().count(), 0);
+        assert!(seen.iter().all(|c| mu.grid().get(*c) == Occupancy::Free));
+        // Nothing to clear elsewhere, and the static walls stay.
+        let mut ch = Changes::default();
+        mu.clear_footprint(Vec2::new(5.0, 0.1), 0.25, &mut ch);
+        assert!(ch.cleared.is_empty());
+        assert_eq!(mu.grid().get(Cell::new(100, 0)), Occupancy::Occupied);
+        // One scan does not bring it straight back: its evidence went with it.
+        assert!(mu.integrate(pose, &scan_ahead(2.0)).newly_occupied.len() < seen.len());
     }
 
     #[test]

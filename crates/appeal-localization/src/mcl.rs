@@ -54,6 +54,10 @@ pub struct MonteCarloLocalizer {
     particles: Vec<Particle>,
     scratch: Vec<Particle>,
     log_lik: Vec<f64>,
+    /// Per particle and beam ln p, and per beam how many particles it agrees with (beam
+    /// skipping).
+    beam_log_p: Vec<f32>,
+    beam_agree: Vec<u32>,
     indices: Vec<usize>,
     cumulative: Vec<f64>,
     /// The beams of the current scan in use: end point in robot-frame cells (likelihood field),
@@ -136,6 +140,8 @@ impl MonteCarloLocalizer {
             particles: Vec::new(),
             scratch: Vec::new(),
             log_lik: Vec::new(),
+            beam_log_p: Vec::new(),
+            beam_agree: Vec::new(),
             indices: Vec::new(),
             cumulative: Vec::new(),
             beams: Vec::new(),
@@ -358,11 +364,64 @@ impl MonteCarloLocalizer {
     }
 
     /// Weighs every particle by the used beams; updates w_slow and w_fast.
-    fn weigh(&mut self, used: usize) {
+    /// The likelihood field's log likelihoods with beam skipping (see [`BeamSkipParams`]) into
+    /// `log_lik`; returns the number of beams used.
+    ///
+    /// [`BeamSkipParams`]: crate::BeamSkipParams
+    fn weigh_skipping_beams(&mut self) -> usize {
+        let field = &self.field;
+        let beams = &self.beams;
+        let skip = &self.params.sensor.beam_skip;
+        let n = beams.len();
+        let near = field.log_p_at_distance(skip.distance);
+        self.beam_log_p.clear();
+        self.beam_agree.clear();
+        self.beam_agree.resize(n, 0);
+        for p in &self.particles {
+            let g = field.to_grid_cells(p.pose);
+            let (s, c) = g.theta.sin_cos();
+            for (k, b) in beams.iter().enumerate() {
+                let l = field.log_p_at(g.x + c * b[0] - s * b[1], g.y + s * b[0] + c * b[1]);
+                self.beam_agree[k] += u32::from(l >= near);
+                self.beam_log_p.push(l);
+            }
+        }
+        let need = skip.threshold * self.particles.len() as f64;
+        let kept = self
+            .beam_agree
+            .iter()
+            .filter(|&&a| f64::from(a) >= need)
+            .count();
+        // Nearly every beam disagreeing with the cloud says the cloud is wrong, not the scan.
+        let all = kept == 0 || (n - kept) as f64 > skip.error_threshold * n as f64;
+        let agree = &self.beam_agree;
+        self.log_lik
+            .extend(self.particles.iter().enumerate().map(|(i, p)| {
+                let row = &self.beam_log_p[i * n..(i + 1) * n];
+                let mut ll = 0.0f32;
+                for (k, &l) in row.iter().enumerate() {
+                    if all || f64::from(agree[k]) >= need {
+                        ll += l;
+                    }
+                }
+                let mut ll = ll as f64;
+                let g = field.to_grid_cells(p.pose);
+                if !field.is_free_at(g.x, g.y) {
+                    ll += NOT_FREE_LOG;
+                }
+                ll
+            }));
+        if all { n } else { kept }
+    }
+
+    fn weigh(&mut self, mut used: usize) {
         self.log_lik.clear();
         let field = &self.field;
         let beams = &self.beams;
         match self.params.sensor.model {
+            MeasurementModel::LikelihoodField if self.params.sensor.beam_skip.enabled => {
+                used = self.weigh_skipping_beams();
+            }
             MeasurementModel::LikelihoodField => {
                 self.log_lik.extend(self.particles.iter().map(|p| {
                     let g = field.to_grid_cells(p.pose);

@@ -153,6 +153,46 @@ pub struct SensorParams {
     /// Use readings up to this range, m; `None` (the default) uses the scan's `range_max`.
     /// Long readings of a real log (80 m) hit the map at grazing angles; capping them helps.
     pub max_range: Option<f64>,
+    /// Beam skipping (likelihood field only), as ROS AMCL's `do_beamskip`.
+    pub beam_skip: BeamSkipParams,
+}
+
+/// Beam skipping (ROS AMCL's `do_beamskip`, `beam_skip_distance`, `beam_skip_threshold`,
+/// `beam_skip_error_threshold`): a beam that ends far from every mapped obstacle for most
+/// particles has hit something the map lacks — a box across a doorway, a person — and is left out
+/// of the update. Without it such beams pull the estimate: the likelihood field scores a box in
+/// a doorway best from a pose where the box's face lies on a door jamb, and a robot turning in
+/// front of the box drifts sideways and then in heading until it is lost (found with
+/// `appeal stress`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct BeamSkipParams {
+    /// Default false, as in AMCL; the execution layer turns it on.
+    pub enabled: bool,
+    /// A beam "agrees" with a particle when it ends within this distance of a mapped obstacle, m.
+    /// Default 0.3, twice σ_hit (AMCL: 0.5 with its σ_hit of 0.2). A box across a doorway stands
+    /// within 0.5 m of the jambs, so at 0.5 its beams agreed and pulled as before: turning in
+    /// front of one (`tests/sim_unmapped.rs`) the estimate was 22–26 cm off at worst with 0.5 or
+    /// no skipping, 4–5 cm with 0.3, as without the box.
+    pub distance: f64,
+    /// A beam is used when at least this share of the particles agrees with it. Default 0.3
+    /// (AMCL 0.3).
+    pub threshold: f64,
+    /// When more than this share of the beams would be skipped, none is: the scan then disagrees
+    /// with the whole cloud (the robot is lost, or the cloud is spread out) and every beam
+    /// counts. Default 0.9 (AMCL 0.9).
+    pub error_threshold: f64,
+}
+
+impl Default for BeamSkipParams {
+    fn default() -> Self {
+        BeamSkipParams {
+            enabled: false,
+            distance: 0.3,
+            threshold: 0.3,
+            error_threshold: 0.9,
+        }
+    }
 }
 
 impl Default for SensorParams {
@@ -167,6 +207,7 @@ impl Default for SensorParams {
             z_rand: 0.1,
             lambda_short: 0.1,
             max_range: None,
+            beam_skip: BeamSkipParams::default(),
         }
     }
 }
@@ -342,6 +383,22 @@ impl McLParams {
         if let Some(r) = s.max_range {
             positive("sensor.max_range", r)?;
         }
+        let b = &s.beam_skip;
+        positive("sensor.beam_skip.distance", b.distance)?;
+        within(
+            "sensor.beam_skip.threshold",
+            b.threshold,
+            0.0,
+            1.0,
+            "a share in [0, 1]",
+        )?;
+        within(
+            "sensor.beam_skip.error_threshold",
+            b.error_threshold,
+            0.0,
+            1.0,
+            "a share in [0, 1]",
+        )?;
         non_negative("update_min_d", self.update_min_d)?;
         non_negative("update_min_a_deg", self.update_min_a_deg)?;
         within(
@@ -479,7 +536,7 @@ mod tests {
     #[test]
     fn bad_values_name_their_field() {
         type Change = fn(&mut McLParams);
-        let cases: [(Change, &str); 7] = [
+        let cases: [(Change, &str); 9] = [
             (|p| p.particles = 0, "particles"),
             (|p| p.motion.alpha2 = -1.0, "motion.alpha2"),
             (|p| p.sensor.sigma_hit = f64::NAN, "sensor.sigma_hit"),
@@ -487,6 +544,14 @@ mod tests {
             (|p| p.resample_threshold = 1.5, "resample_threshold"),
             (|p| p.kld.min_particles = 30_000, "kld.max_particles"),
             (|p| p.recovery.alpha_fast = 0.0005, "recovery.alpha_fast"),
+            (
+                |p| p.sensor.beam_skip.distance = 0.0,
+                "sensor.beam_skip.distance",
+            ),
+            (
+                |p| p.sensor.beam_skip.threshold = f64::NAN,
+                "sensor.beam_skip.threshold",
+            ),
         ];
         for (change, field) in cases {
             let mut p = McLParams::default();

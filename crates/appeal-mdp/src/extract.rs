@@ -13,7 +13,7 @@
 use appeal_core::Vec2;
 
 use crate::costmap::CostMap;
-use crate::error::PlanError;
+use crate::error::{Endpoint, PlanError};
 use crate::moves::NO_MOVE;
 use crate::path::Path;
 use crate::policy::Policy;
@@ -98,8 +98,40 @@ impl Policy {
     /// [`Policy::path_from`] into an existing path, reusing its memory (for callers that
     /// extract many paths, such as plan projection).
     pub fn path_from_into(&self, start: Vec2, out: &mut Path) -> Result<(), PlanError> {
-        let cm = &*self.costmap;
         let first = self.start_cell(start)?;
+        self.fill_path(start, first, out)
+    }
+
+    /// [`Policy::path_from`] for a robot that stands at `start`: a start in an obstacle cell
+    /// within `snap` metres of a cell from which the goal is reachable first steps there, as a
+    /// start in the margin along a wall does. Where the robot stands there is no obstacle, so an
+    /// obstacle cell under it is an error of the map it was planned on — an unexpected obstacle
+    /// seen there before, a person who has walked on — and not a reason to give up.
+    pub fn path_from_standing(&self, start: Vec2, snap: f64) -> Result<Path, PlanError> {
+        let first = match self.start_cell(start) {
+            Ok(first) => first,
+            Err(PlanError::Blocked {
+                which: Endpoint::Start,
+                nearest: Some(n),
+                ..
+            }) if n.distance(start) <= snap => {
+                let cm = &*self.costmap;
+                let c = cm
+                    .grid()
+                    .to_cell(n)
+                    .expect("the nearest cell lies on the map");
+                cm.pad(c)
+            }
+            Err(e) => return Err(e),
+        };
+        let mut path = Path::default();
+        self.fill_path(start, first, &mut path)?;
+        Ok(path)
+    }
+
+    /// The path from `start`, whose policy cell is `first` (padded index).
+    fn fill_path(&self, start: Vec2, first: usize, out: &mut Path) -> Result<(), PlanError> {
+        let cm = &*self.costmap;
         let snapped = cm.grid().to_cell(start) != Some(cm.unpad(first));
 
         // 1. The cell chain and its cumulative cost.
@@ -240,6 +272,36 @@ mod tests {
     use super::*;
     use appeal_core::Pose2;
     use appeal_map::{Cell, Occupancy, OccupancyGrid};
+
+    #[test]
+    fn a_robot_standing_in_a_seen_obstacle_cell_plans_from_the_nearest_usable_one() {
+        use crate::PolicySolver;
+        use std::sync::Arc;
+        let g = OccupancyGrid::filled(20, 10, 0.1, Pose2::IDENTITY, Occupancy::Free);
+        let cm = Arc::new(CostMap::shortest_path(&g).unwrap());
+        let mut policy = PolicySolver::ShortestPath
+            .solve(&cm, Vec2::new(1.85, 0.55))
+            .unwrap();
+        // A 3 × 3 block of obstacle cells seen around where the robot now stands.
+        let cells: Vec<Cell> = (4..7)
+            .flat_map(|x| (4..7).map(move |y| Cell::new(x, y)))
+            .collect();
+        policy.add_obstacles(&cells).unwrap();
+        let here = Vec2::new(0.55, 0.55);
+        assert!(matches!(
+            policy.path_from(here),
+            Err(PlanError::Blocked {
+                which: Endpoint::Start,
+                ..
+            })
+        ));
+        let path = policy.path_from_standing(here, 0.3).unwrap();
+        assert_eq!(path.points()[0], here);
+        assert_eq!(*path.points().last().unwrap(), Vec2::new(1.85, 0.55));
+        assert!(path.length() < 1.6, "{}", path.length());
+        // Not when the nearest usable cell is farther than the snap.
+        assert!(policy.path_from_standing(here, 0.05).is_err());
+    }
 
     #[test]
     fn segment_cost_is_the_length_in_free_space_and_none_through_walls() {

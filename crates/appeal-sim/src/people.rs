@@ -19,6 +19,24 @@ use std::collections::VecDeque;
 /// A person held up by the robot tries at most this many ways before pausing a second.
 const MAX_AWAY_PLANS: usize = 8;
 
+/// The least distance from `point` to the way `from → path[0] → path[1] → …`.
+fn closest_approach(from: Vec2, path: &[Vec2], point: Vec2) -> f64 {
+    let mut a = from;
+    let mut best = from.distance(point);
+    for &b in path {
+        let ab = b - a;
+        let len2 = ab.norm_squared();
+        let t = if len2 > 0.0 {
+            ((point - a).dot(ab) / len2).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        best = best.min((a + ab * t).distance(point));
+        a = b;
+    }
+    best
+}
+
 /// A person in the true world (ground truth; the robot only sees them in its laser).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Person {
@@ -28,6 +46,9 @@ pub struct Person {
     activity: Activity,
     /// Physics steps spent held up by the robot on the current trip.
     held: u64,
+    /// Where the robot stood when it last held this person up, and the step until which they
+    /// keep away from there (`keep_away`).
+    keep_away: Option<(Vec2, u64)>,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -79,6 +100,8 @@ pub(crate) struct Crowd {
     height: usize,
     dt: f64,
     patience_steps: u64,
+    keep_away_steps: u64,
+    robot_radius: f64,
     astar: GridAstar,
     /// A*'s moves over the walkable cells.
     moves: Moves,
@@ -106,6 +129,8 @@ impl Crowd {
             height,
             dt,
             patience_steps: (config.patience / dt).ceil() as u64,
+            keep_away_steps: (config.keep_away / dt).ceil() as u64,
+            robot_radius,
             astar: GridAstar::default(),
             moves: Moves::default(),
         };
@@ -155,6 +180,7 @@ impl Crowd {
                     until: (pause / dt).ceil() as u64,
                 },
                 held: 0,
+                keep_away: None,
             });
         }
         if crowd.people.len() < config.count {
@@ -241,6 +267,8 @@ impl Crowd {
             let p = &mut self.people[k];
             p.held += 1;
             if p.held >= self.patience_steps {
+                let p = &mut self.people[k];
+                p.keep_away = Some((robot, now + self.keep_away_steps));
                 self.start_trip(world, k, now, Some(robot));
             }
             return bump;
@@ -273,6 +301,8 @@ impl Crowd {
         let range = (self.config.trip_range * world.inv_res).ceil() as i64;
         let mut path = None;
         let mut plans = 0;
+        let keep_away = self.people[k].keep_away.filter(|&(_, until)| now < until);
+        let reach = self.people[k].radius + self.robot_radius + self.config.yield_gap;
         for _ in 0..64 {
             let x = fc.x.floor() as i64 + self.rng.random_range(-range..=range);
             let y = fc.y.floor() as i64 + self.rng.random_range(-range..=range);
@@ -304,7 +334,13 @@ impl Crowd {
                     .find(|q| q.distance(from) > 0.05)
                     .is_some_and(|q| (*q - from).dot(r - from) > 0.0)
             });
-            if !towards_robot {
+            // Nor, for a while after that, any way passing nearer to where the robot stood than
+            // the person is now.
+            let past_robot = keep_away.is_some_and(|(r, _)| {
+                let closest = closest_approach(from, &candidate, r);
+                closest < reach.min(from.distance(r) - 0.05)
+            });
+            if !towards_robot && !past_robot {
                 path = Some(candidate);
                 break;
             }
@@ -498,6 +534,87 @@ mod tests {
     use super::*;
     use appeal_core::Pose2;
     use appeal_map::{Cell, Occupancy, OccupancyGrid};
+
+    /// Stress, office 5: the robot waiting in a room's doorway, a person inside who wants out.
+    /// Held up, the person turned back into the room — and at their next trip walked straight
+    /// back to the door, again and again, until the robot's task timed out. For `keep_away`
+    /// seconds after turning round a person takes no way that passes nearer to the robot's place.
+    #[test]
+    fn a_person_held_up_by_the_robot_in_a_doorway_does_not_come_back_at_once() {
+        // As above: a corridor below (y < 1.5), a room above whose only door is x ∈ [1.0, 1.9].
+        let mut g = OccupancyGrid::filled(200, 80, 0.05, Pose2::IDENTITY, Occupancy::Free);
+        for x in 0..200 {
+            g.set(Cell::new(x, 0), Occupancy::Occupied);
+            g.set(Cell::new(x, 79), Occupancy::Occupied);
+            if !(20..38).contains(&x) {
+                for y in 30..32 {
+                    g.set(Cell::new(x, y), Occupancy::Occupied);
+                }
+            }
+        }
+        for y in 0..80 {
+            g.set(Cell::new(0, y), Occupancy::Occupied);
+            g.set(Cell::new(199, y), Occupancy::Occupied);
+        }
+        let world = StaticWorld::new(&g, Vec::new());
+        let returns = |keep_away: f64, seed: u64| {
+            let config = PeopleConfig {
+                count: 1,
+                avoid_robot: true,
+                pause_max: 1.0,
+                keep_away,
+                ..PeopleConfig::default()
+            };
+            let dt = 0.01;
+            // The robot in the door, the person in the room on the way out to the corridor.
+            let robot = Vec2::new(1.45, 1.5);
+            let rng = crate::rng::stream(seed, crate::rng::Stream::People);
+            let mut crowd = Crowd::new(&world, &config, Vec2::new(8.0, 3.0), 0.25, dt, rng)
+                .expect("one person fits");
+            crowd.people[0].position = Vec2::new(3.0, 3.0);
+            crowd.people[0].activity = Activity::Walking {
+                path: vec![
+                    Vec2::new(1.45, 2.0),
+                    Vec2::new(1.45, 1.0),
+                    Vec2::new(9.0, 0.75),
+                ],
+                next: 0,
+                speed: 1.0,
+            };
+            // How often the robot holds the person up again within 20 s of their first turning
+            // round.
+            let (mut turned, mut held, mut returns) = (None, false, 0);
+            for now in 0..((config.patience + 40.0) / dt) as u64 {
+                crowd.step(&world, now, robot, 0.25);
+                if turned.is_none() && crowd.people[0].keep_away.is_some() {
+                    turned = Some(now);
+                    continue;
+                }
+                let Some(t) = turned else { continue };
+                if (now - t) as f64 * dt > 20.0 {
+                    break;
+                }
+                let now_held = crowd.people[0].held > 0;
+                if now_held && !held {
+                    returns += 1;
+                }
+                held = now_held;
+            }
+            assert!(turned.is_some(), "seed {seed}: never held up");
+            returns
+        };
+        let mut before = 0;
+        for seed in 0..8 {
+            assert_eq!(
+                returns(20.0, seed),
+                0,
+                "seed {seed}: came back to the robot"
+            );
+            before += returns(0.0, seed);
+        }
+        // Without keeping away, they do come back (what the stress test saw).
+        assert!(before > 0);
+    }
 
     /// Stress, office 9: a person in a room's doorway, the robot in the corridor just outside it,
     /// a little to one side. Held up, the person chose a new destination away from the robot —

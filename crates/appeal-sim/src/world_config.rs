@@ -127,6 +127,12 @@ pub struct PeopleConfig {
     /// A person held up (by the robot) this long turns round and picks a new destination that
     /// does not lie beyond the robot, s. Default 5.
     pub patience: f64,
+    /// After turning round, the person keeps away from where the robot stood for this long, s:
+    /// no way they pick passes nearer to it than they are, so they wait for the robot to get
+    /// through a door rather than walk back into it. Default 20. (With 0, a person in a room whose
+    /// door the robot waits in keeps coming back to the door, and both wait until the robot's task
+    /// runs out of time: found with `appeal stress`.)
+    pub keep_away: f64,
 }
 
 impl Default for PeopleConfig {
@@ -141,6 +147,7 @@ impl Default for PeopleConfig {
             avoid_robot: true,
             yield_gap: 0.5,
             patience: 5.0,
+            keep_away: 20.0,
         }
     }
 }
@@ -181,6 +188,7 @@ impl WorldConfig {
         c.positive("world.people.trip_range", p.trip_range)?;
         c.non_negative("world.people.yield_gap", p.yield_gap)?;
         c.positive("world.people.patience", p.patience)?;
+        c.non_negative("world.people.keep_away", p.keep_away)?;
         Ok(())
     }
 }
