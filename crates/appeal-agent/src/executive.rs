@@ -24,7 +24,7 @@ use appeal_core::{Failure, Observation, Pose2, Twist, Vec2};
 use appeal_htn::{NodeId, Outcome, Plan, Step};
 use appeal_map::Cell;
 use appeal_mdp::Policy;
-use std::collections::{HashMap, VecDeque};
+use std::collections::{HashMap, HashSet, VecDeque};
 use std::sync::Arc;
 use std::time::Duration;
 
@@ -87,10 +87,33 @@ struct Active {
     approaches: usize,
     recoveries: usize,
     distance: f64,
-    /// Cells closing gaps beside seen obstacles the robot failed to get through (see
-    /// [`Executive::shut_gap_ahead`]); they stay in this task's policy through every replan.
-    shut: Vec<Cell>,
+    /// Gaps beside seen obstacles the robot failed to get through (see
+    /// [`Executive::shut_gap_ahead`]); they stay in this task's policy through every replan for
+    /// as long as what narrowed them is still seen.
+    shut: Vec<ShutGap>,
 }
+
+/// A gap the execution layer shut: the cells that close it, and the seen obstacle cells that
+/// narrowed it. A person standing in a corridor narrows it too, and walks on: once none of
+/// its obstacle cells is seen any more, the gap opens again at the next recomputation. (Kept
+/// for the whole task, a gap shut beside a person once sent the robot round the building into
+/// a narrower gap beside a box, where it failed: found with `appeal stress`.)
+#[derive(Clone, Debug)]
+struct ShutGap {
+    cells: Vec<Cell>,
+    by: Vec<Cell>,
+}
+
+impl Active {
+    /// Every cell of the gaps shut.
+    fn shut_cells(&self) -> impl Iterator<Item = Cell> + '_ {
+        self.shut.iter().flat_map(|g| g.cells.iter().copied())
+    }
+}
+
+/// Seen obstacles within this distance of the robot (m) count when everything seen leaves no
+/// way to the goal (see `Executive::update_world_model`).
+const SEEN_NEAR: f64 = 5.0;
 
 /// The execution layer of one robot.
 pub struct Executive {
@@ -266,7 +289,7 @@ impl Executive {
                 Step::Execute { id, task } => {
                     self.open_approach_if_new(&mut a, id, obs, events);
                     let grid = self.world.grid();
-                    let shut: Vec<Vec2> = a.shut.iter().map(|&c| grid.to_world(c)).collect();
+                    let shut: Vec<Vec2> = a.shut_cells().map(|c| grid.to_world(c)).collect();
                     a.running = Some((id, instantiate(&task, shut)));
                 }
                 Step::Waiting { .. } => {
@@ -315,12 +338,13 @@ impl Executive {
         // obstacles that cut it off are more likely a mapping error (a wall seen from a slightly
         // wrong pose) than a building that closed; if it really closed, the robot finds out by
         // trying, and the task fails with the behaviour layer's reason.
+        const REJECTED: &str = "rejected: no way to the goal with them";
         let adopt = |p: appeal_mdp::Policy, kind: String, a: &mut Active| {
             if p.path_from(here).is_ok() {
                 a.policy = Arc::new(p);
                 kind
             } else {
-                "rejected: no way to the goal with them".to_owned()
+                REJECTED.to_owned()
             }
         };
         let kind = if wm.take_clear(obs.stamp) {
@@ -331,7 +355,10 @@ impl Executive {
                 Ok(fresh) => {
                     let mut p = (*fresh).clone();
                     let mut cells = wm.obstacles();
-                    cells.extend_from_slice(&a.shut);
+                    // Gaps stay shut while something that narrowed them is still there.
+                    let seen: HashSet<Cell> = cells.iter().copied().collect();
+                    a.shut.retain(|g| g.by.iter().any(|c| seen.contains(c)));
+                    cells.extend(a.shut_cells());
                     match p.add_obstacles(&cells) {
                         Ok(_) => adopt(p, "recomputed".to_owned(), a),
                         Err(e) => format!("failed: {e}"),
@@ -355,6 +382,36 @@ impl Executive {
             }
         } else {
             return;
+        };
+        // What the robot saw far away it has not seen since: a person who stood in a passage has
+        // likely walked on. When what the world model holds leaves no way to the goal, plan with
+        // only what lies near the robot (and no shut gaps) and go and look. (A person in one
+        // passage, a box in the other: with both kept, every new policy was rejected and the
+        // robot stood at the box until its task ran out of time — found with `appeal stress`.)
+        let kind = if kind == REJECTED {
+            let grid = self.world.grid();
+            let near: Vec<Cell> = wm
+                .obstacles()
+                .into_iter()
+                .filter(|&c| grid.to_world(c).distance(here) <= SEEN_NEAR)
+                .collect();
+            match self.world.policy(a.task.goal) {
+                Ok(fresh) => {
+                    let mut p = (*fresh).clone();
+                    match p.add_obstacles(&near) {
+                        Ok(_) if p.path_from(here).is_ok() => {
+                            a.shut.clear();
+                            a.policy = Arc::new(p);
+                            "recomputed: obstacles out of sight left out".to_owned()
+                        }
+                        Ok(_) => kind,
+                        Err(e) => format!("failed: {e}"),
+                    }
+                }
+                Err(e) => format!("failed: {e}"),
+            }
+        } else {
+            kind
         };
         events.push(ExecEvent::Replanned(Replanned {
             added,
@@ -390,7 +447,8 @@ impl Executive {
         let started = std::time::Instant::now();
         let grid = self.world.grid();
         let res = grid.resolution();
-        let seen: Vec<Vec2> = wm.obstacles().iter().map(|&c| grid.to_world(c)).collect();
+        let seen_cells = wm.obstacles();
+        let seen: Vec<Vec2> = seen_cells.iter().map(|&c| grid.to_world(c)).collect();
         if seen.is_empty() {
             return;
         }
@@ -401,6 +459,7 @@ impl Executive {
         let behaviour = self.world.behaviour();
         let need = behaviour.config().dwa.floor_radius() + 0.03;
         let mut plug = Vec::new();
+        let mut by = Vec::new();
         let mut s = 0.0;
         while s <= AHEAD.min(path.length()) {
             let Some(q) = path.point_at(s) else { break };
@@ -412,14 +471,16 @@ impl Executive {
             }
             // To the seen cell's near edge, not its centre: the wall's clearance is to its
             // surface too, and a gap measured a cell too wide is one the robot fails in.
-            let to_seen = seen
+            let (nearest, to_seen) = seen
                 .iter()
-                .map(|&o| o.distance(q))
-                .fold(f64::INFINITY, f64::min)
-                - 0.5 * res;
+                .enumerate()
+                .map(|(i, &o)| (i, o.distance(q)))
+                .fold((0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a });
+            let to_seen = to_seen - 0.5 * res;
             let to_wall = behaviour.clearance().at(q);
             // The gap between a seen obstacle and the wall across it, if q lies in one.
             if to_seen < need + 0.2 && to_seen + to_wall < 2.0 * need {
+                by.push(seen_cells[nearest]);
                 let r = (PLUG / res).ceil() as i64;
                 if let Some(c) = grid.to_cell(q) {
                     for dy in -r..=r {
@@ -443,6 +504,8 @@ impl Executive {
         }
         plug.sort_unstable();
         plug.dedup();
+        by.sort_unstable();
+        by.dedup();
         let mut p = (*a.policy).clone();
         let kind = match p.add_obstacles(&plug) {
             Ok(_) if p.path_from(here).is_ok() => {
@@ -456,7 +519,10 @@ impl Executive {
                     a.deadline = a.deadline.max(fresh.min(cap));
                 }
                 a.policy = Arc::new(p);
-                a.shut.extend_from_slice(&plug);
+                a.shut.push(ShutGap {
+                    cells: plug.clone(),
+                    by,
+                });
                 "gap shut".to_owned()
             }
             Ok(_) => "gap not shut: no other way to the goal".to_owned(),

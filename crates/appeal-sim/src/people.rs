@@ -19,6 +19,9 @@ use std::collections::VecDeque;
 /// A person held up by the robot tries at most this many ways before pausing a second.
 const MAX_AWAY_PLANS: usize = 8;
 
+/// How far (m) a person keeping out of the robot's way looks for somewhere to go.
+const AWAY_RANGE: f64 = 4.0;
+
 /// The least distance from `point` to the way `from → path[0] → path[1] → …`.
 fn closest_approach(from: Vec2, path: &[Vec2], point: Vec2) -> f64 {
     let mut a = from;
@@ -298,10 +301,20 @@ impl Crowd {
         let from = self.people[k].position;
         let fc = world.to_cells(from);
         let start = fc.y.floor() as usize * self.width + fc.x.floor() as usize;
-        let range = (self.config.trip_range * world.inv_res).ceil() as i64;
+        let keep_away = self.people[k].keep_away.filter(|&(_, until)| now < until);
+        // Keeping out of the robot's way, a person looks for somewhere near to step to: drawn
+        // from the whole trip range, most destinations of a person in a small room lie beyond
+        // the door the robot stands in, every way there is refused, and the person stood still
+        // in the doorway (stress, office 32).
+        let avoiding = away_from.is_some() || keep_away.is_some();
+        let trip_range = if avoiding {
+            self.config.trip_range.min(AWAY_RANGE)
+        } else {
+            self.config.trip_range
+        };
+        let range = (trip_range * world.inv_res).ceil() as i64;
         let mut path = None;
         let mut plans = 0;
-        let keep_away = self.people[k].keep_away.filter(|&(_, until)| now < until);
         let reach = self.people[k].radius + self.robot_radius + self.config.yield_gap;
         for _ in 0..64 {
             let x = fc.x.floor() as i64 + self.rng.random_range(-range..=range);

@@ -1,0 +1,81 @@
+//! The tasks `appeal stress` found failing, each fixed since: the busy world on a generated office,
+//! driven through the whole execution layer with MCL and the world model. Each names the cause
+//! and the fix; run `appeal run` with the same arguments (given with each) to watch one.
+
+use appeal_agent::{AgentConfig, RandomPolicy, TaskOutcome};
+use appeal_lab::{MissionOptions, Scenario, run_mission};
+use appeal_sim::SimConfig;
+use std::path::Path;
+
+/// Drives `sequence` (goal names) in generated office `office` with the busy world and RANDOM
+/// expansions seeded `seed` — as `appeal run --office-seed OFFICE --world
+/// experiments/worlds/busy.toml --policy random --seed SEED --sequence SEQUENCE` — and asserts
+/// that every task ends done.
+fn every_task_done(office: u64, seed: u64, sequence: &str) {
+    let mut sim = SimConfig::default();
+    let world = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments/worlds/busy.toml");
+    Scenario::apply_world_file(&mut sim, &world).unwrap();
+    let scenario = Scenario::generated(office, sim, AgentConfig::default()).unwrap();
+    let order: Vec<usize> = sequence
+        .split(',')
+        .map(|n| scenario.goals.iter().position(|g| g.name == n).unwrap())
+        .collect();
+    let options = MissionOptions {
+        trajectory: false,
+        expansions: false,
+        plans: false,
+        ..MissionOptions::default()
+    };
+    let policy = Box::new(RandomPolicy::new(seed));
+    let result = run_mission(&scenario, &order, policy, seed, &options, |_| {}).unwrap();
+    for r in &result.reports {
+        assert_eq!(
+            r.outcome,
+            TaskOutcome::Done,
+            "office {office}, seed {seed}: {} ended {:?} after {:.1} s",
+            r.name,
+            r.outcome,
+            r.seconds
+        );
+    }
+    assert_eq!(result.reports.len(), order.len() - 1);
+}
+
+/// A box leaves 0.65 m on either side in a corridor. After the execution layer shut the gap the
+/// robot failed in, SetTarget's local planning (which sees it open) led the robot back into it;
+/// now it keeps out of the task's shut gaps, and the time bound grows for the longer way round.
+#[test]
+fn a_shut_gap_is_kept_out_of_by_local_planning() {
+    every_task_done(9, 17324768710734710378, "g21,g20");
+}
+
+/// A person standing by the goal: every recomputed policy had no way to the goal, the old one
+/// had the robot's own cell occupied, and MDPgoto failed with no path. Now what was seen under
+/// the robot is cleared, and MDPgoto plans from the nearest usable cell.
+#[test]
+fn a_robot_in_a_stale_obstacle_cell_still_plans() {
+    every_task_done(6, 971004324327697712, "g35,g9,g6,g28,g12");
+}
+
+/// A person in a small room kept walking back to the door the robot waited in (and stood still
+/// there when every way they drew led past it). People who turned round keep away from the robot
+/// for a while and look for somewhere near to go.
+#[test]
+fn people_held_up_at_a_door_get_out_of_the_way() {
+    every_task_done(5, 18222838587935865399, "g3,g26");
+    every_task_done(32, 17514592818950949378, "g22,g18,g13,g21,g33");
+}
+
+/// A person in one passage into a room, a box across the door of the other: with both kept in the
+/// world model every new policy was rejected and the robot stood at the box until its time ran
+/// out. Shut gaps open again once what narrowed them is gone, and when nothing seen leaves a way,
+/// what lies out of sight is left out and the robot goes to look.
+#[test]
+fn what_lies_out_of_sight_is_left_out_when_nothing_else_leaves_a_way() {
+    every_task_done(
+        1,
+        17339294586683693369,
+        "g24,g18,g9,g15,g13,g11,g15,g5,g23,g15",
+    );
+    every_task_done(9, 17324768710734710378, "g21,g20,g28,g6,g17,g12,g7");
+}
