@@ -351,20 +351,14 @@ impl Executive {
             // Something moved away: start again from the static map's policy and add what is
             // still there.
             cleared = changes.as_ref().map_or(0, |c| c.cleared.len());
-            match self.world.policy(a.task.goal) {
-                Ok(fresh) => {
-                    let mut p = (*fresh).clone();
-                    let mut cells = wm.obstacles();
-                    // Gaps stay shut while something that narrowed them is still there.
-                    let seen: HashSet<Cell> = cells.iter().copied().collect();
-                    a.shut.retain(|g| g.by.iter().any(|c| seen.contains(c)));
-                    cells.extend(a.shut_cells());
-                    match p.add_obstacles(&cells) {
-                        Ok(_) => adopt(p, "recomputed".to_owned(), a),
-                        Err(e) => format!("failed: {e}"),
-                    }
-                }
-                Err(e) => format!("failed: {e}"),
+            let mut cells = wm.obstacles();
+            // Gaps stay shut while something that narrowed them is still there.
+            let seen: HashSet<Cell> = cells.iter().copied().collect();
+            a.shut.retain(|g| g.by.iter().any(|c| seen.contains(c)));
+            cells.extend(a.shut_cells());
+            match fresh_policy(&self.world, a.task.goal, &cells) {
+                Ok(p) => adopt(p, "recomputed".to_owned(), a),
+                Err(e) => e,
             }
         } else if added > 0 {
             let cells = &changes.as_ref().expect("added > 0").newly_occupied;
@@ -395,20 +389,14 @@ impl Executive {
                 .into_iter()
                 .filter(|&c| grid.to_world(c).distance(here) <= SEEN_NEAR)
                 .collect();
-            match self.world.policy(a.task.goal) {
-                Ok(fresh) => {
-                    let mut p = (*fresh).clone();
-                    match p.add_obstacles(&near) {
-                        Ok(_) if p.path_from(here).is_ok() => {
-                            a.shut.clear();
-                            a.policy = Arc::new(p);
-                            "recomputed: obstacles out of sight left out".to_owned()
-                        }
-                        Ok(_) => kind,
-                        Err(e) => format!("failed: {e}"),
-                    }
+            match fresh_policy(&self.world, a.task.goal, &near) {
+                Ok(p) if p.path_from(here).is_ok() => {
+                    a.shut.clear();
+                    a.policy = Arc::new(p);
+                    "recomputed: obstacles out of sight left out".to_owned()
                 }
-                Err(e) => format!("failed: {e}"),
+                Ok(_) => kind,
+                Err(e) => e,
             }
         } else {
             kind
@@ -734,6 +722,14 @@ impl Executive {
         events.push(ExecEvent::PlanFinished(Box::new(a.plan.clone())));
         self.last_plan = Some(a.plan);
     }
+}
+
+/// The static map's policy for `goal` with `cells` added as obstacles; the error as a replanning
+/// kind (`failed: …`).
+fn fresh_policy(world: &World, goal: Vec2, cells: &[Cell]) -> Result<Policy, String> {
+    let mut p = (*world.policy(goal).map_err(|e| format!("failed: {e}"))?).clone();
+    p.add_obstacles(cells).map_err(|e| format!("failed: {e}"))?;
+    Ok(p)
 }
 
 /// The behaviour-layer task for an elementary navigation task. SetTarget's local planning keeps

@@ -548,13 +548,9 @@ mod tests {
     use appeal_core::Pose2;
     use appeal_map::{Cell, Occupancy, OccupancyGrid};
 
-    /// Stress, office 5: the robot waiting in a room's doorway, a person inside who wants out.
-    /// Held up, the person turned back into the room — and at their next trip walked straight
-    /// back to the door, again and again, until the robot's task timed out. For `keep_away`
-    /// seconds after turning round a person takes no way that passes nearer to the robot's place.
-    #[test]
-    fn a_person_held_up_by_the_robot_in_a_doorway_does_not_come_back_at_once() {
-        // As above: a corridor below (y < 1.5), a room above whose only door is x ∈ [1.0, 1.9].
+    /// 10 m × 4 m at 0.05 m: a corridor below (y < 1.5), a room above (y > 1.6) whose only door is
+    /// x ∈ [1.0, 1.9] in the wall between them.
+    fn corridor_and_room() -> StaticWorld {
         let mut g = OccupancyGrid::filled(200, 80, 0.05, Pose2::IDENTITY, Occupancy::Free);
         for x in 0..200 {
             g.set(Cell::new(x, 0), Occupancy::Occupied);
@@ -569,7 +565,16 @@ mod tests {
             g.set(Cell::new(0, y), Occupancy::Occupied);
             g.set(Cell::new(199, y), Occupancy::Occupied);
         }
-        let world = StaticWorld::new(&g, Vec::new());
+        StaticWorld::new(&g, Vec::new())
+    }
+
+    /// Stress, office 5: the robot waiting in a room's doorway, a person inside who wants out.
+    /// Held up, the person turned back into the room — and at their next trip walked straight
+    /// back to the door, again and again, until the robot's task timed out. For `keep_away`
+    /// seconds after turning round a person takes no way that passes nearer to the robot's place.
+    #[test]
+    fn a_person_held_up_by_the_robot_in_a_doorway_does_not_come_back_at_once() {
+        let world = corridor_and_room();
         let returns = |keep_away: f64, seed: u64| {
             let config = PeopleConfig {
                 count: 1,
@@ -636,23 +641,7 @@ mod tests {
     /// takes a way that starts away from the robot: back into the room.
     #[test]
     fn a_person_held_up_in_a_doorway_steps_back_out_of_the_way() {
-        // 10 m × 4 m at 0.05 m: a corridor below (y < 1.5), a room above (y > 1.6) whose only door
-        // is x ∈ [1.0, 1.9] in the wall between them.
-        let mut g = OccupancyGrid::filled(200, 80, 0.05, Pose2::IDENTITY, Occupancy::Free);
-        for x in 0..200 {
-            g.set(Cell::new(x, 0), Occupancy::Occupied);
-            g.set(Cell::new(x, 79), Occupancy::Occupied);
-            if !(20..38).contains(&x) {
-                for y in 30..32 {
-                    g.set(Cell::new(x, y), Occupancy::Occupied);
-                }
-            }
-        }
-        for y in 0..80 {
-            g.set(Cell::new(0, y), Occupancy::Occupied);
-            g.set(Cell::new(199, y), Occupancy::Occupied);
-        }
-        let world = StaticWorld::new(&g, Vec::new());
+        let world = corridor_and_room();
         let config = PeopleConfig {
             count: 1,
             avoid_robot: true,
