@@ -7,7 +7,7 @@
 //! keeps the execution log. It never waits for anything: all planning it does per tick is bounded
 //! (one MDP path extraction per expansion; policies are computed once per goal).
 //!
-//! Sans-IO: it never touches the robot. The run loop ([`crate::run`]) feeds it.
+//! Sans-IO: it never touches the robot. The run loop ([`crate::run()`]) feeds it.
 
 use crate::domain::{Classifier, ExpansionRecord, NavDomain, NavTask};
 use crate::expansion::ExpansionPolicy;

@@ -1,9 +1,9 @@
 //! The execution log: one record per executed ApproachPoint, and one report per navigation task.
 //!
 //! The log is what the robot learns from (Section 5: "the robot repeatedly executes […] MDPgoto
-//! task[s] by randomly selecting possible expansions"), so it is a documented, versioned format:
+//! task\[s\] by randomly selecting possible expansions"), so it is a documented, versioned format:
 //! JSON lines, one [`ApproachRecord`] per line, each carrying `"format": "appeal-approach"` and
-//! `"version"`. [`ApproachRecord::FEATURES`] are computed by the same function projection uses.
+//! `"version"`. Its [`features`](ApproachRecord::features) are computed by the same function projection uses.
 
 use crate::features::Features;
 use appeal_core::{Failure, Pose2, Vec2};

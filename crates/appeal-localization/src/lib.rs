@@ -4,8 +4,8 @@
 //! and plan execution" (APPEAL, Section 2), and it "integrates the pose estimation computed by the
 //! localization component, the continuously updated environment map and the status information of
 //! the behavioral system into a global world model" (Section 3). Both are taken from RHINO: Monte
-//! Carlo localization (Fox, Burgard, Dellaert & Thrun 1999, the paper's [11]) and occupancy grid
-//! mapping (Thrun 1998, [26]). This crate implements them on appeal's vocabulary:
+//! Carlo localization (Fox, Burgard, Dellaert & Thrun 1999, the paper's \[11\]) and occupancy grid
+//! mapping (Thrun 1998, \[26\]). This crate implements them on appeal's vocabulary:
 //!
 //! - [`MonteCarloLocalizer`] ([`mcl`]): the particle filter, with the odometry motion model
 //!   ([`motion`]), the likelihood-field and beam measurement models ([`field`]), low-variance and

@@ -1,5 +1,5 @@
 //! Occupancy grid mapping with known poses (*Probabilistic Robotics*, ch. 9; Thrun 1998, the
-//! paper's [26]).
+//! paper's \[26\]).
 //!
 //! Each cell keeps the log odds `l = ln(p / (1 − p))` of being occupied; a scan adds the inverse
 //! sensor model's log odds to the cells it observes (Table 9.1, with the prior `l0 = 0`): every cell

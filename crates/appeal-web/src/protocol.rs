@@ -16,7 +16,7 @@
 //! Unknown commands and unknown fields are errors: the input comes from anyone who can reach the
 //! port, and a typo that silently did nothing would be worse than a clear refusal.
 //!
-//! Out of the server come [`crate::frame`] messages: `state` (at the publish rate), `plan` (when
+//! Out of the server come JSON messages (each with its `type`): `state` (at the publish rate), `plan` (when
 //! the HTN plan changed), `reply` and `error` (to the viewer that sent a command).
 
 use crate::error::ApiError;

@@ -2,7 +2,7 @@
 //! the tables as CSV for other tools, the training data, the model and its rules, and the
 //! resolved configuration.
 //!
-//! The report is built once as a list of [`Block`]s and rendered twice, so the Markdown and the
+//! The report is built once as a list of `Block`s and rendered twice, so the Markdown and the
 //! HTML always say the same thing. Nothing in it depends on the wall clock or the thread count:
 //! the same seed gives the same report byte for byte.
 
