@@ -29,19 +29,30 @@ pub struct ScenarioArgs {
     pub config: Option<PathBuf>,
 }
 
+/// The simulated robot: SIM.toml (or a Pioneer II) with WORLD.toml's boxes, people and noise.
+pub fn load_sim(sim: Option<&Path>, world: Option<&Path>) -> anyhow::Result<SimConfig> {
+    let mut config = match sim {
+        Some(p) => SimConfig::load(p)?,
+        None => SimConfig::default(),
+    };
+    if let Some(w) = world {
+        Scenario::apply_world_file(&mut config, w)?;
+    }
+    Ok(config)
+}
+
+/// The execution layer's configuration: AGENT.toml or the defaults.
+pub fn load_agent(config: Option<&Path>) -> anyhow::Result<AgentConfig> {
+    Ok(match config {
+        Some(p) => load_agent_config(p)?,
+        None => AgentConfig::default(),
+    })
+}
+
 impl ScenarioArgs {
     pub fn load(&self) -> anyhow::Result<Scenario> {
-        let mut sim = match &self.sim {
-            Some(p) => SimConfig::load(p)?,
-            None => SimConfig::default(),
-        };
-        if let Some(w) = &self.world {
-            Scenario::apply_world_file(&mut sim, w)?;
-        }
-        let agent = match &self.config {
-            Some(p) => load_agent_config(p)?,
-            None => AgentConfig::default(),
-        };
+        let sim = load_sim(self.sim.as_deref(), self.world.as_deref())?;
+        let agent = load_agent(self.config.as_deref())?;
         let scenario = match (&self.map, &self.goals) {
             (Some(map), Some(goals)) => Scenario::from_files(map, goals, sim, agent)
                 .with_context(|| format!("cannot set up the scenario of {}", map.display()))?,

@@ -24,7 +24,7 @@ use appeal_behaviour::trace::{TraceRecord, TraceWriter, status_label};
 use appeal_behaviour::{BehaviourConfig, BehaviourContext, SetTarget, TaskStatus, run_task};
 use appeal_core::{Pose2, RobotEvent, Twist, Vec2};
 use appeal_map::{OccupancyGrid, load_map};
-use appeal_sim::{SimConfig, SimRobot, WorldFile};
+use appeal_sim::SimRobot;
 use appeal_viz::{Colour, Corner, LegendEntry, MapPicture, Stroke};
 use clap::ValueEnum;
 
@@ -107,13 +107,7 @@ pub fn run(args: DriveArgs) -> anyhow::Result<()> {
     let map =
         load_map(&args.map).with_context(|| format!("cannot load map {}", args.map.display()))?;
     let grid = map.grid;
-    let mut sim = match &args.sim {
-        Some(p) => SimConfig::load(p)?,
-        None => SimConfig::default(),
-    };
-    if let Some(w) = &args.world {
-        WorldFile::load(w)?.apply_to(&mut sim);
-    }
+    let sim = super::common::load_sim(args.sim.as_deref(), args.world.as_deref())?;
     let mut behaviour = BehaviourConfig::default();
     behaviour.dwa = behaviour
         .dwa

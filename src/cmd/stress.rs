@@ -1,12 +1,10 @@
 //! `appeal stress`: how reliable is navigation when the world is not the map?
 
-use super::common::{prepare_out_dir, write_file};
+use super::common::{load_agent, load_sim, prepare_out_dir, write_file};
 use anyhow::{Context, bail};
-use appeal_agent::{AgentConfig, PolicySpec, ProjectionMode};
+use appeal_agent::{PolicySpec, ProjectionMode};
 use appeal_lab::Scenario;
-use appeal_lab::scenario::load_agent_config;
 use appeal_lab::stress::{StressOptions, StressReport, TARGET_RATE, stress};
-use appeal_sim::SimConfig;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -104,17 +102,8 @@ pub fn run(args: StressArgs) -> anyhow::Result<()> {
         bail!("--offices must be at least 1");
     }
     prepare_out_dir(&args.out, &FILES, args.force)?;
-    let mut sim = match &args.sim {
-        Some(p) => SimConfig::load(p)?,
-        None => SimConfig::default(),
-    };
-    if let Some(w) = &args.world {
-        Scenario::apply_world_file(&mut sim, w)?;
-    }
-    let agent = match &args.config {
-        Some(p) => load_agent_config(p)?,
-        None => AgentConfig::default(),
-    };
+    let sim = load_sim(args.sim.as_deref(), args.world.as_deref())?;
+    let agent = load_agent(args.config.as_deref())?;
     let model = match (&args.model, args.policy.needs_model()) {
         (Some(m), true) => Some(super::policy::load_model(m)?),
         (None, true) => bail!("--policy {} needs --model MODEL.json", args.policy),

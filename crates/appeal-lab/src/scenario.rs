@@ -17,11 +17,9 @@ use thiserror::Error;
 pub enum ScenarioError {
     #[error(transparent)]
     Map(#[from] Box<appeal_map::MapError>),
-    #[error("{path}: {source}")]
-    Sim {
-        path: PathBuf,
-        source: Box<appeal_sim::ConfigError>,
-    },
+    /// A simulator or world file (the error names the file).
+    #[error(transparent)]
+    Sim(Box<appeal_sim::ConfigError>),
     #[error("{path}: {message}")]
     AgentConfig { path: PathBuf, message: String },
     #[error("the execution layer's configuration: {0}")]
@@ -149,10 +147,7 @@ impl Scenario {
 
     /// Reads a WORLD.toml (boxes, people, noise) into the simulator config.
     pub fn apply_world_file(sim: &mut SimConfig, path: &Path) -> Result<(), ScenarioError> {
-        let file = WorldFile::load(path).map_err(|source| ScenarioError::Sim {
-            path: path.to_owned(),
-            source: Box::new(source),
-        })?;
+        let file = WorldFile::load(path).map_err(|e| ScenarioError::Sim(Box::new(e)))?;
         file.apply_to(sim);
         Ok(())
     }
