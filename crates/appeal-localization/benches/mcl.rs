@@ -121,6 +121,14 @@ fn benches(c: &mut Criterion) {
         "mcl_update/likelihood_field/1000_particles/37_of_181_beams",
         params(37, MeasurementModel::LikelihoodField, false),
     );
+    let mut skipping = params(37, MeasurementModel::LikelihoodField, false);
+    skipping.sensor.beam_skip.enabled = true;
+    bench_update(
+        c,
+        &s,
+        "mcl_update/likelihood_field/1000_particles/37_of_181_beams_beam_skipping",
+        skipping,
+    );
     bench_update(
         c,
         &s,
