@@ -111,6 +111,10 @@ impl Active {
     }
 }
 
+/// MoveBackward is told of seen obstacles within its distance plus this (m) of the robot: the
+/// robot's radius and its clear margin.
+const BEHIND_NEAR: f64 = 0.6;
+
 /// Seen obstacles within this distance of the robot (m) count when everything seen leaves no
 /// way to the goal (see `Executive::update_world_model`).
 const SEEN_NEAR: f64 = 5.0;
@@ -289,8 +293,27 @@ impl Executive {
                 Step::Execute { id, task } => {
                     self.open_approach_if_new(&mut a, id, obs, events);
                     let grid = self.world.grid();
-                    let shut: Vec<Vec2> = a.shut_cells().map(|c| grid.to_world(c)).collect();
-                    a.running = Some((id, instantiate(&task, shut)));
+                    let running = match task {
+                        NavTask::MoveBackward { distance } => {
+                            // What the world model saw behind the robot, where its laser cannot.
+                            let here = self.pose.position();
+                            let seen = self
+                                .world_model
+                                .as_ref()
+                                .map(|wm| wm.obstacles())
+                                .unwrap_or_default()
+                                .into_iter()
+                                .map(|c| grid.to_world(c))
+                                .filter(|w| w.distance(here) <= distance + BEHIND_NEAR)
+                                .collect();
+                            Box::new(MoveBackward::new(distance).known_obstacles(seen))
+                        }
+                        _ => {
+                            let shut = a.shut_cells().map(|c| grid.to_world(c)).collect();
+                            instantiate(&task, shut)
+                        }
+                    };
+                    a.running = Some((id, running));
                 }
                 Step::Waiting { .. } => {
                     self.active = Some(a);

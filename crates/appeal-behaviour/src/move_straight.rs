@@ -1,8 +1,8 @@
 //! MoveForward(d) / MoveBackward(d): drive d metres straight (APPEAL, Section 3).
 //!
 //! The robot holds the heading it started with, accelerates and brakes within its limits, and
-//! stops for obstacles in its way: ahead it sees them with the laser and the map, behind only in
-//! the map (a Pioneer's laser looks forward). A way that stays shut for `blocked_wait` fails the
+//! stops for obstacles in its way: ahead it sees them with the laser and the map, behind in the
+//! map and in what the execution layer saw before (a Pioneer's laser looks forward). A way that stays shut for `blocked_wait` fails the
 //! task with `Blocked`. The paper's recovery expansion of ApproachPoint starts with
 //! MoveBackward(30 cm), typically pressed against an obstacle, so leaving the safety margin is
 //! allowed as long as the robot does not get closer.
@@ -10,7 +10,7 @@
 use crate::context::BehaviourContext;
 use crate::scan_points::ScanObstacles;
 use crate::task::{ElementaryTask, Perception, TaskStatus, Watchdog, step_dt};
-use appeal_core::{Failure, Pose2, Twist, normalize_angle};
+use appeal_core::{Failure, Pose2, Twist, Vec2, normalize_angle};
 use std::time::Duration;
 
 /// Free distance below which the robot counts as stopped by an obstacle (m).
@@ -26,6 +26,8 @@ struct Straight {
     sign: f64,
     start: Option<Pose2>,
     obstacles: ScanObstacles,
+    /// Obstacles known from before (map frame): see [`MoveBackward::known_obstacles`].
+    known: Vec<Vec2>,
     watchdog: Option<Watchdog>,
     blocked_since: Option<Duration>,
     last: Option<Duration>,
@@ -39,6 +41,7 @@ impl Straight {
             sign,
             start: None,
             obstacles: ScanObstacles::new(),
+            known: Vec::new(),
             watchdog: None,
             blocked_since: None,
             last: None,
@@ -65,6 +68,14 @@ impl Straight {
         for q in self.obstacles.points() {
             let (x, y) = (q.x * self.sign, q.y);
             let thr = dwa.contact_threshold(q.range);
+            if x > 0.0 && y.abs() < thr {
+                free = free.min((x - (thr * thr - y * y).sqrt()).max(0.0));
+            }
+        }
+        for &w in &self.known {
+            let q = p.pose.inverse_transform_point(w);
+            let (x, y) = (q.x * self.sign, q.y);
+            let thr = dwa.contact_threshold(q.norm());
             if x > 0.0 && y.abs() < thr {
                 free = free.min((x - (thr * thr - y * y).sqrt()).max(0.0));
             }
@@ -157,6 +168,14 @@ impl MoveBackward {
     /// Drive `distance` metres straight back.
     pub fn new(distance: f64) -> Self {
         MoveBackward(Straight::new(distance, -1.0))
+    }
+
+    /// Obstacles known from before (map frame) that the map lacks: the laser looks forward, so
+    /// backing up the robot would otherwise see only the map behind it — not a box it passed a
+    /// moment ago. It stops for them as for the map.
+    pub fn known_obstacles(mut self, points: Vec<Vec2>) -> Self {
+        self.0.known = points;
+        self
     }
 }
 

@@ -3,7 +3,7 @@
 mod common;
 
 use appeal_behaviour::{MoveBackward, MoveForward, TaskStatus, TurnTo};
-use appeal_core::{Failure, Pose2, normalize_angle};
+use appeal_core::{Failure, Pose2, Vec2, normalize_angle};
 use appeal_sim::SimConfig;
 use common::*;
 use std::f64::consts::PI;
@@ -93,6 +93,32 @@ fn move_backward_stops_for_a_wall_behind_and_reports_blocked() {
     assert!(!d.collided);
     let end = *d.path.last().unwrap();
     assert!(end.x - 0.5 > 0.25 && end.x < 1.0, "ended at {end:?}");
+}
+
+/// A box behind the robot that the map lacks: the laser looks forward, so MoveBackward backed into
+/// it; told of the box (as the execution layer does with what its world model saw), it stops.
+#[test]
+fn move_backward_stops_for_a_known_box_behind_it() {
+    let map = draw(ROOM, 0.5, 0.05);
+    let mut world = map.clone();
+    // A box from x = 1.9 to 2.1, the robot's back 0.3 m from it.
+    fill(&mut world, 1.9, 1.5, 2.1, 2.0);
+    let box_face: Vec<Vec2> = (0..=10)
+        .map(|i| Vec2::new(2.1, 1.5 + 0.05 * i as f64))
+        .collect();
+    let sim = SimConfig::default();
+    let ctx = context(&map, &sim);
+    let start = Pose2::new(2.65, 1.75, 0.0);
+    let mut blind = MoveBackward::new(1.0);
+    let d = drive_in(&world, &ctx, &sim, start, 15, PoseSource::Truth, &mut blind);
+    assert!(
+        d.collided,
+        "without knowing of it the robot backs into the box"
+    );
+    let mut told = MoveBackward::new(1.0).known_obstacles(box_face);
+    let d = drive_in(&world, &ctx, &sim, start, 15, PoseSource::Truth, &mut told);
+    assert_eq!(d.outcome.status, TaskStatus::Failed(Failure::Blocked));
+    assert!(!d.collided);
 }
 
 #[test]
