@@ -88,12 +88,7 @@ fn episode(scenario: &Scenario, opts: &CollectOptions, e: u64) -> Result<Episode
         .into_iter()
         .map(|i| pool[i])
         .collect();
-    let options = MissionOptions {
-        trajectory: false,
-        expansions: false,
-        plans: false,
-        ..MissionOptions::default()
-    };
+    let options = MissionOptions::reports_only();
     let policy = Box::new(RandomPolicy::new(derive_seed(opts.seed, 3 * e + 1)));
     let result = run_mission(
         scenario,

@@ -44,6 +44,19 @@ impl From<ScenarioError> for MissionError {
     }
 }
 
+impl MissionOptions {
+    /// Task reports and the execution log only: no trajectory, expansions or plans kept (for
+    /// runs nobody draws, such as collecting data).
+    pub fn reports_only() -> Self {
+        MissionOptions {
+            trajectory: false,
+            expansions: false,
+            plans: false,
+            ..MissionOptions::default()
+        }
+    }
+}
+
 impl Default for MissionOptions {
     fn default() -> Self {
         MissionOptions {

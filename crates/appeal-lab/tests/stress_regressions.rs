@@ -20,12 +20,7 @@ fn every_task_done(office: u64, seed: u64, sequence: &str) {
         .split(',')
         .map(|n| scenario.goals.iter().position(|g| g.name == n).unwrap())
         .collect();
-    let options = MissionOptions {
-        trajectory: false,
-        expansions: false,
-        plans: false,
-        ..MissionOptions::default()
-    };
+    let options = MissionOptions::reports_only();
     let policy = Box::new(RandomPolicy::new(seed));
     let result = run_mission(&scenario, &order, policy, seed, &options, |_| {}).unwrap();
     for r in &result.reports {
