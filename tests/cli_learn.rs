@@ -140,3 +140,34 @@ fn train_and_test_files() {
     let test_row = out.lines().find(|l| l.starts_with("test")).unwrap();
     assert!(test_row.contains(" 200 "), "{out}");
 }
+
+#[test]
+fn leaf_bounds_are_printed_and_a_bad_share_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("d.csv");
+    write_csv(&data, false);
+    let d = data.to_str().unwrap();
+    let m = dir.path().join("m.json");
+    let o = appeal(&["learn", d, "-o", m.to_str().unwrap(), "--unit", "s"]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(out.contains(", within="), "{out}");
+    let m2 = dir.path().join("m2.json");
+    let o = appeal(&["learn", d, "-o", m2.to_str().unwrap(), "--extrapolation=-1"]);
+    let (_, err) = text(&o);
+    assert!(!o.status.success());
+    assert!(err.contains("extrapolation"), "{err}");
+    assert!(!m2.exists());
+    // Unbounded, as M5.
+    let o = appeal(&[
+        "learn",
+        d,
+        "-o",
+        m2.to_str().unwrap(),
+        "--extrapolation",
+        "inf",
+    ]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(!out.contains("within="), "{out}");
+}

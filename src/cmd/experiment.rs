@@ -28,6 +28,10 @@ pub struct ExperimentArgs {
     /// Seed of everything (overrides the file's).
     #[arg(long)]
     pub seed: Option<u64>,
+    /// Drive the tour this many times with each method (overrides the file's `evaluate.runs`):
+    /// more runs resolve smaller differences among people walking.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=10_000))]
+    pub runs: Option<u64>,
     /// Worker threads (default: all cores). The report does not depend on it.
     #[arg(long)]
     pub jobs: Option<usize>,
@@ -177,6 +181,9 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
             config.scenario.tour_length = config.scenario.tour.len();
             config.scenario.tour.clear();
         }
+    }
+    if let Some(runs) = args.runs {
+        config.evaluate.runs = runs as usize;
     }
     let model = match &args.model {
         Some(p) => Some((

@@ -50,6 +50,10 @@ pub struct LearnArgs {
     /// M5 smoothing of the leaf models with their ancestors' (k = 15).
     #[arg(long)]
     smoothing: bool,
+    /// How far a leaf's predictions may go beyond its training targets, as a share of their
+    /// range; `inf` leaves them unbounded (as M5 and Weka M5P).
+    #[arg(long, default_value_t = appeal_learn::DEFAULT_EXTRAPOLATION, value_name = "SHARE")]
+    extrapolation: f64,
     /// Seed of the test split and the pruning-set draw.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -150,6 +154,7 @@ pub fn run(args: LearnArgs) -> anyhow::Result<()> {
         .min_leaf(args.min_leaf)
         .pruning(pruning)
         .smoothing(args.smoothing)
+        .extrapolation(args.extrapolation)
         .seed(args.seed)
         .check()?;
     let started = Instant::now();

@@ -270,7 +270,10 @@ impl Executive {
                     TaskStatus::Failed(f) => Outcome::Failed(f),
                 };
                 a.running = None;
-                if matches!(outcome, Outcome::Failed(Failure::Blocked | Failure::Stuck)) {
+                if matches!(
+                    outcome,
+                    Outcome::Failed(Failure::Blocked | Failure::Stuck | Failure::Timeout)
+                ) {
                     self.shut_gap_ahead(&mut a, events);
                 }
                 // The plan asked for this task, so reporting it cannot be out of order.
@@ -432,9 +435,11 @@ impl Executive {
         }));
     }
 
-    /// After SetTarget failed Blocked or Stuck: shuts the gaps on the path ahead that a seen
-    /// obstacle narrows below what the behaviour layer can pass, so the next attempt of MDPgoto
-    /// plans another way.
+    /// After SetTarget failed Blocked, Stuck or Timeout: shuts the gaps on the path ahead that a
+    /// seen obstacle narrows below what the behaviour layer can pass, so the next attempt of
+    /// MDPgoto plans another way. (A box in a corridor leaving two gaps of 0.6 m: the robot shut
+    /// the first when Blocked, ran out of time in the second, and without shutting that too it
+    /// tried it again until the task failed — `appeal stress`, office 10.)
     ///
     /// The cost map lets the robot through any gap wider than twice its radius (0.25 m); the
     /// dynamic window needs its floor radius and margin on either side (≈ 0.33 m). A gap the map
@@ -488,9 +493,17 @@ impl Executive {
                 .map(|(i, &o)| (i, o.distance(q)))
                 .fold((0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a });
             let to_seen = to_seen - 0.5 * res;
-            let to_wall = behaviour.clearance().at(q);
-            // The gap between a seen obstacle and the wall across it, if q lies in one.
-            if to_seen < need + 0.2 && to_seen + to_wall < 2.0 * need {
+            // Across the gap: the wall, or another seen obstacle on the far side of q (two boxes
+            // staggered in a corridor leave a gap between them narrower than either leaves to
+            // the wall — `appeal stress`, office 13).
+            let toward = seen[nearest] - q;
+            let across = seen
+                .iter()
+                .filter(|&&o| (o - q).dot(toward) < 0.0)
+                .map(|&o| o.distance(q) - 0.5 * res)
+                .fold(behaviour.clearance().at(q), f64::min);
+            // The gap between a seen obstacle and what lies across it, if q lies in one.
+            if to_seen < need + 0.2 && to_seen + across < 2.0 * need {
                 by.push(seen_cells[nearest]);
                 let r = (PLUG / res).ceil() as i64;
                 if let Some(c) = grid.to_cell(q) {

@@ -223,7 +223,8 @@ pub struct LocalPlanConfig {
     pub replan_period: f64,
     /// New scan points are remembered this long (s) for local planning: the laser sees a box's
     /// near face only, and the faces seen on the way in must still count when the robot is
-    /// beside it. Default 3.0.
+    /// beside it. A remembered point the scan sees through, with nothing hit near it, is
+    /// forgotten at once: a person who walked on. Default 3.0.
     pub memory: f64,
 }
 

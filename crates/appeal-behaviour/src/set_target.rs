@@ -11,7 +11,7 @@ use crate::context::BehaviourContext;
 use crate::dwa::{DwaDecision, DynamicWindow};
 use crate::local_plan::{LocalPlan, LocalPlanner};
 use crate::task::{ElementaryTask, Perception, TaskStatus, Watchdog};
-use appeal_core::{Failure, Twist, Vec2};
+use appeal_core::{Failure, LaserScan, Twist, Vec2};
 use std::collections::VecDeque;
 use std::time::Duration;
 
@@ -89,6 +89,13 @@ const ESCAPE_DIRECTIONS: usize = 16;
 
 /// At most this many remembered points.
 const MEMORY_CAP: usize = 2048;
+
+/// A remembered point is seen through when the beam towards it reaches this much farther (m):
+/// more than the laser's noise and a beam grazing the obstacle's edge.
+const SEE_THROUGH: f64 = 0.15;
+
+/// At most this many beams either side are looked at for hits near a remembered point.
+const MAX_NEAR_BEAMS: usize = 12;
 
 /// Below this remaining distance (m) local planning is not worth it: the target is reached or
 /// lies in an obstacle's margin.
@@ -172,6 +179,16 @@ impl SetTarget {
             } else {
                 break;
             }
+        }
+        // A remembered point the scan now sees through, with nothing seen near it, is gone: a
+        // person walked on. (Kept, a person walking ahead along a corridor left a wall of
+        // remembered points behind them, and the robot stopped behind it.) Points out of the
+        // laser's view stay (a box beside the robot), and so do points beside what the scan
+        // hits now: a beam grazing past a box's corner does not make the gap beside it wider.
+        let scan = p.scan;
+        if !scan.ranges.is_empty() && scan.angle_increment > 0.0 {
+            self.memory
+                .retain(|&(_, w)| !seen_through(scan, p.pose.inverse_transform_point(w)));
         }
         for q in self.dwa.obstacles().points() {
             if self.memory.len() >= MEMORY_CAP {
@@ -258,6 +275,33 @@ impl SetTarget {
         let bearing = p.pose.bearing_to(heading_point);
         limit.min(ctx.config().dwa.max_speed * bearing.cos().max(0.0))
     }
+}
+
+/// Whether the scan sees through the robot-frame point `q` — the beam towards it reaches
+/// `SEE_THROUGH` farther — and hits nothing within `SEE_THROUGH` of it.
+fn seen_through(scan: &LaserScan, q: Vec2) -> bool {
+    let n = scan.ranges.len();
+    let r = q.norm();
+    if r >= scan.range_max || r < 1e-6 {
+        return false;
+    }
+    let i = ((q.y.atan2(q.x) - scan.angle_min) / scan.angle_increment).round();
+    if !(0.0..n as f64).contains(&i) {
+        return false;
+    }
+    let i = i as usize;
+    // +∞ is no echo: nothing there. A NaN reading says nothing.
+    let beam = scan.ranges[i];
+    if beam.is_nan() || beam <= r + SEE_THROUGH {
+        return false;
+    }
+    // The beams whose end points could lie within SEE_THROUGH of q.
+    let k = ((SEE_THROUGH / r).atan() / scan.angle_increment).ceil() as usize;
+    let k = k.min(MAX_NEAR_BEAMS);
+    (i.saturating_sub(k)..(i + k + 1).min(n)).all(|j| {
+        !scan.is_hit(j)
+            || (Vec2::from_angle(scan.angle(j)) * scan.ranges[j]).distance(q) >= SEE_THROUGH
+    })
 }
 
 /// Whether the segment `a → b` (map frame) keeps `thr` from the map and from the remembered points.
@@ -433,12 +477,50 @@ impl ElementaryTask for SetTarget {
 mod tests {
     use super::*;
     use crate::config::BehaviourConfig;
-    use appeal_core::{LaserScan, Pose2};
+    use appeal_core::Pose2;
     use appeal_map::{Occupancy, OccupancyGrid};
 
     fn open_ctx() -> BehaviourContext {
         let g = OccupancyGrid::filled(100, 100, 0.1, Pose2::IDENTITY, Occupancy::Free);
         BehaviourContext::new(&g, BehaviourConfig::default()).unwrap()
+    }
+
+    /// A 180° scan, 1° steps, every beam `far` except those listed.
+    fn scan(far: f64, hits: &[(usize, f64)]) -> LaserScan {
+        let mut ranges = vec![far; 181];
+        for &(i, r) in hits {
+            ranges[i] = r;
+        }
+        LaserScan {
+            angle_min: -std::f64::consts::FRAC_PI_2,
+            angle_increment: 1f64.to_radians(),
+            range_max: 8.0,
+            ranges,
+        }
+    }
+
+    #[test]
+    fn a_point_is_seen_through_only_when_nothing_is_seen_near_it() {
+        let ahead = Vec2::new(2.0, 0.0); // beam 90
+        // Nothing there any more: the beam towards it reaches the wall 5 m away.
+        assert!(seen_through(&scan(5.0, &[]), ahead));
+        // Nor when nothing at all is hit (no return).
+        assert!(seen_through(&scan(f64::INFINITY, &[]), ahead));
+        // A broken reading says nothing.
+        assert!(!seen_through(&scan(5.0, &[(90, f64::NAN)]), ahead));
+        // Still there.
+        assert!(!seen_through(&scan(5.0, &[(90, 2.02)]), ahead));
+        // Something nearer hides it.
+        assert!(!seen_through(&scan(5.0, &[(90, 1.0)]), ahead));
+        // Its beam passes, but the neighbouring beam hits 3.5 cm beside it: the corner of what
+        // the point was seen on.
+        assert!(!seen_through(&scan(5.0, &[(91, 2.0)]), ahead));
+        // A hit 0.3 m beside it (beam 99 at 2 m) does not keep it.
+        assert!(seen_through(&scan(5.0, &[(99, 2.0)]), ahead));
+        // Behind the robot, out of the laser's view: kept.
+        assert!(!seen_through(&scan(5.0, &[]), Vec2::new(-1.0, 0.0)));
+        // Beyond the laser's range: kept.
+        assert!(!seen_through(&scan(9.0, &[]), Vec2::new(8.5, 0.0)));
     }
 
     #[test]

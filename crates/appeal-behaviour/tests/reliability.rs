@@ -266,3 +266,103 @@ fn local_planning_keeps_out_of_a_gap_it_is_told_is_shut() {
         );
     }
 }
+
+/// A 180° scan (1° steps, 8 m) from `pose` of the corridor `y ∈ [y0, y1]` and a disc
+/// (`centre`, `radius`) standing in it, if any.
+fn corridor_scan(pose: Pose2, y0: f64, y1: f64, disc: Option<(Vec2, f64)>) -> LaserScan {
+    let range_max: f64 = 8.0;
+    let ranges = (0..181)
+        .map(|i| {
+            let a = pose.theta + (i as f64 - 90.0).to_radians();
+            let (dx, dy) = (a.cos(), a.sin());
+            let mut r = range_max;
+            for wall in [y0, y1] {
+                let t = (wall - pose.y) / dy;
+                if t > 0.0 {
+                    r = r.min(t);
+                }
+            }
+            if let Some((c, rad)) = disc {
+                // Ray–circle intersection: |p + t d − c|² = rad².
+                let (ox, oy) = (pose.x - c.x, pose.y - c.y);
+                let b = ox * dx + oy * dy;
+                let disc2 = b * b - (ox * ox + oy * oy - rad * rad);
+                if disc2 >= 0.0 {
+                    let t = -b - disc2.sqrt();
+                    if t > 0.0 {
+                        r = r.min(t);
+                    }
+                }
+            }
+            r
+        })
+        .collect();
+    LaserScan {
+        angle_min: -std::f64::consts::FRAC_PI_2,
+        angle_increment: 1f64.to_radians(),
+        range_max,
+        ranges,
+    }
+}
+
+/// Yujin office, four people: a person walking ahead of the robot along a 1.25 m corridor left a
+/// trail of remembered scan points behind them; local planning found the corridor shut by the
+/// trail for the 3 s of memory, and the robot stopped and turned on the spot long after the
+/// person had walked on. Points the scan sees through are forgotten: once the corridor is seen
+/// clear, the robot drives on at once.
+#[test]
+fn drives_on_when_the_person_ahead_has_walked_on() {
+    let map = draw(
+        &[
+            "######################",
+            "#....................#",
+            "#....................#",
+            "#....................#",
+            "#....................#",
+            "######################",
+        ],
+        0.5,
+        0.05,
+    );
+    let sim = SimConfig::noiseless();
+    let ctx = context(&map, &sim);
+    let pose = Pose2::new(2.0, 1.5, 0.0);
+    let mut task = SetTarget::new(Vec2::new(9.5, 1.5), 0.3);
+    let mut velocity = Twist::STOP;
+    let mut after = Vec::new();
+    for k in 0..30 {
+        let t = 0.1 * k as f64;
+        // For the first second someone broad stands 1.2 m ahead, shutting the 2 m corridor;
+        // then they are gone (out of the laser's sight).
+        let disc = (t < 1.0).then_some((Vec2::new(3.2, 1.5), 0.5));
+        let scan = corridor_scan(pose, 0.5, 2.5, disc);
+        let p = Perception {
+            stamp: Duration::from_secs_f64(t),
+            pose,
+            velocity,
+            scan: &scan,
+            events: &[],
+        };
+        let status = task.tick(&ctx, &p);
+        let TaskStatus::Running(cmd) = status else {
+            panic!("at {t:.1} s: {status:?}");
+        };
+        velocity = cmd;
+        if t < 1.0 {
+            // Not straight at them.
+            assert!(
+                cmd.v < 0.2 || cmd.omega.abs() > 0.1,
+                "at {t:.1} s, with the way shut: {cmd:?}"
+            );
+        } else {
+            after.push(cmd);
+        }
+    }
+    // Within a second of the corridor clearing the robot drives straight on down it, rather
+    // than turning away from its memory of the person until that times out.
+    let straight = after.iter().position(|c| c.v > 0.5 && c.omega.abs() < 0.1);
+    assert!(
+        straight.is_some_and(|k| k <= 10),
+        "commands after the corridor cleared: {after:?}"
+    );
+}

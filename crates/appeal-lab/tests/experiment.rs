@@ -62,3 +62,29 @@ fn same_seed_same_report_whatever_the_threads() {
     assert!(check_output(a.path(), false).is_err());
     assert!(check_output(a.path(), true).is_ok());
 }
+
+/// The training examples of a tiny experiment in `world` (TOML sections).
+fn examples_in(world: &str) -> Vec<appeal_agent::ApproachRecord> {
+    let text = format!(
+        "seed = 3\n[scenario]\ntour = [\"g0\", \"g2\"]\n[collect]\nexamples = 30\n\
+         tasks_per_episode = 2\n[evaluate]\nmethods = [\"default\"]\nruns = 1\n\
+         [stats]\nresamples = 99\n{world}"
+    );
+    let config = ExperimentConfig::parse(&text, Path::new("tiny.toml")).unwrap();
+    run_experiment(config, Overrides::default(), &Silent)
+        .unwrap()
+        .examples
+}
+
+#[test]
+fn collect_world_is_where_the_training_data_come_from() {
+    let people = "[world.people]\ncount = 3\n";
+    let among_people = examples_in(people);
+    let simulator = examples_in(&format!("{people}[collect.world]\n"));
+    let nobody = examples_in("");
+    assert!(!simulator.is_empty());
+    // With `[collect.world]` the data come from the simulator's own world, not the one
+    // evaluated in.
+    assert_eq!(simulator, nobody);
+    assert_ne!(simulator, among_people);
+}

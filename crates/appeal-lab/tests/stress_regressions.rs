@@ -74,3 +74,23 @@ fn what_lies_out_of_sight_is_left_out_when_nothing_else_leaves_a_way() {
     );
     every_task_done(9, 17324768710734710378, "g21,g20,g28,g6,g17,g12,g7");
 }
+
+/// A box leaving two gaps of 0.6 m in a corridor, neither passable: the robot was Blocked in the
+/// first, which was shut; it ran out of time in the second, which was not (only Blocked and Stuck
+/// shut gaps), and it tried that one again until the task failed. A Timeout shuts the gap too.
+#[test]
+fn a_gap_the_robot_ran_out_of_time_in_is_shut() {
+    every_task_done(
+        10,
+        2960489775304127449,
+        "g24,g12,g34,g0,g21,g23,g15,g30,g0,g18",
+    );
+}
+
+/// Two boxes staggered across a corridor: each leaves room to the wall, but the way between them
+/// is 0.55 m. The gap was measured only from a seen obstacle to the wall, so it was never shut and
+/// the robot tried it until Blocked for good. A gap is now measured to whatever lies across it.
+#[test]
+fn a_gap_between_two_boxes_is_shut() {
+    every_task_done(13, 16783131949025324476, "g28,g35,g0");
+}

@@ -108,7 +108,7 @@ impl ModelTreeValidParams {
                 leaves_grown,
             },
         };
-        fill_leaf_stats(&mut tree, data);
+        fill_leaf_stats(&mut tree, data, p.get_extrapolation());
         tree.summary.grow = Metrics::compute(
             data.target(),
             &data.rows().map(|x| tree.predict(x)).collect::<Vec<_>>(),
@@ -185,6 +185,7 @@ fn compact_rec(nodes: &[GrowNode], models: &[LinearModel], i: usize, out: &mut V
             model: models[i].clone(),
             n: 0,
             rmse: 0.0,
+            bounds: None,
         }),
         Some(s) => {
             out.push(Node::Split {
@@ -204,10 +205,18 @@ fn compact_rec(nodes: &[GrowNode], models: &[LinearModel], i: usize, out: &mut V
     at
 }
 
-/// Sets every leaf's `n` and training `rmse` by routing the growing examples.
-fn fill_leaf_stats(tree: &mut ModelTree, data: &Dataset) {
-    let mut count = vec![0usize; tree.nodes.len()];
-    let mut sse = vec![0.0; tree.nodes.len()];
+/// Sets every leaf's `n`, training `rmse` and prediction bounds by routing the growing
+/// examples.
+///
+/// The bounds: a linear model fitted to a leaf's examples extrapolates without limit outside
+/// them, and one example unlike the leaf's (exp2 on the Yujin map: 54 narrow-passage cells where
+/// the leaf's examples had few) was predicted 176 s for 6.5 s — the held-out R² was −4.6 from that
+/// one prediction. Cubist bounds its rules' predictions by the training range the same way.
+fn fill_leaf_stats(tree: &mut ModelTree, data: &Dataset, extrapolation: f64) {
+    let k = tree.nodes.len();
+    let mut count = vec![0usize; k];
+    let mut sse = vec![0.0; k];
+    let mut range = vec![[f64::INFINITY, f64::NEG_INFINITY]; k];
     for (x, &y) in data.rows().zip(data.target()) {
         let mut i = 0;
         loop {
@@ -228,19 +237,26 @@ fn fill_leaf_stats(tree: &mut ModelTree, data: &Dataset) {
                     let e = y - model.predict(x);
                     count[i] += 1;
                     sse[i] += e * e;
+                    range[i] = [range[i][0].min(y), range[i][1].max(y)];
                     break;
                 }
             }
         }
     }
     for (i, node) in tree.nodes.iter_mut().enumerate() {
-        if let Node::Leaf { n, rmse, .. } = node {
+        if let Node::Leaf {
+            n, rmse, bounds, ..
+        } = node
+        {
             *n = count[i];
             *rmse = if count[i] > 0 {
                 (sse[i] / count[i] as f64).sqrt()
             } else {
                 0.0
             };
+            let [lo, hi] = range[i];
+            let wide = extrapolation * (hi - lo);
+            *bounds = (count[i] > 0 && extrapolation.is_finite()).then_some([lo - wide, hi + wide]);
         }
     }
 }

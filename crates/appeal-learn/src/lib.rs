@@ -52,7 +52,8 @@ pub use linear::{LinearModel, Term};
 pub use metrics::Metrics;
 pub use model_file::{MODEL_FORMAT, MODEL_VERSION};
 pub use params::{
-    LeafModel, MAX_DEPTH_LIMIT, ModelTreeParams, ModelTreeValidParams, Pruning, SMOOTHING_K,
+    DEFAULT_EXTRAPOLATION, LeafModel, MAX_DEPTH_LIMIT, ModelTreeParams, ModelTreeValidParams,
+    Pruning, SMOOTHING_K,
 };
 pub use read::{Missing, ReadOptions};
 pub use rules::{Condition, LeafStats, Rule, RuleSet};

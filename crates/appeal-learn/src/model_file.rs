@@ -202,9 +202,21 @@ fn validate(nodes: &[Node], d: usize) -> Result<(), String> {
                     parents[c] += 1;
                 }
             }
-            Node::Leaf { model, rmse, .. } => {
+            Node::Leaf {
+                model,
+                rmse,
+                bounds,
+                ..
+            } => {
                 if !model.intercept.is_finite() || !rmse.is_finite() {
                     return Err(format!("leaf {i} has a non-finite number"));
+                }
+                if let Some([lo, hi]) = bounds
+                    && !(lo.is_finite() && hi.is_finite() && lo <= hi)
+                {
+                    return Err(format!(
+                        "leaf {i} has bounds [{lo}, {hi}]; they must be finite, low before high"
+                    ));
                 }
                 for t in &model.terms {
                     if t.feature >= d || !t.coef.is_finite() {

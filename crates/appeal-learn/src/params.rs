@@ -39,6 +39,9 @@ pub enum Pruning {
     ReducedError { fraction: f64 },
 }
 
+/// How far a leaf's predictions may go beyond its training targets, as a share of their range.
+pub const DEFAULT_EXTRAPOLATION: f64 = 0.5;
+
 /// M5's smoothing constant `k` in `p' = (n·p + k·q)/(n + k)`.
 pub const SMOOTHING_K: f64 = 15.0;
 
@@ -52,6 +55,7 @@ pub struct ModelTreeParams {
     pruning: Pruning,
     smoothing: bool,
     seed: u64,
+    extrapolation: f64,
 }
 
 impl Default for ModelTreeParams {
@@ -63,6 +67,7 @@ impl Default for ModelTreeParams {
             pruning: Pruning::M5,
             smoothing: false,
             seed: 0,
+            extrapolation: DEFAULT_EXTRAPOLATION,
         }
     }
 }
@@ -114,6 +119,15 @@ impl ModelTreeParams {
         self
     }
 
+    /// How far a leaf's predictions may go beyond the targets of the training examples that
+    /// reached it, as a share of their range (default 0.5): a leaf whose examples took 3–10 s
+    /// predicts within 0.5–13.5 s. `f64::INFINITY` leaves predictions unbounded, as M5 and Weka
+    /// M5P do.
+    pub fn extrapolation(mut self, share: f64) -> Self {
+        self.extrapolation = share;
+        self
+    }
+
     pub fn get_leaves(&self) -> LeafModel {
         self.leaves
     }
@@ -131,6 +145,9 @@ impl ModelTreeParams {
     }
     pub fn get_seed(&self) -> u64 {
         self.seed
+    }
+    pub fn get_extrapolation(&self) -> f64 {
+        self.extrapolation
     }
 
     /// Checks every parameter once.
@@ -158,6 +175,13 @@ impl ModelTreeParams {
                 reason: "the pruning set is a fraction of the examples in (0, 1)",
             });
         }
+        if self.extrapolation.is_nan() || self.extrapolation < 0.0 {
+            return Err(LearnError::InvalidParam {
+                name: "extrapolation",
+                value: self.extrapolation.to_string(),
+                reason: "a share of the leaf's target range, 0 or more (infinity: unbounded)",
+            });
+        }
         Ok(ModelTreeValidParams(self))
     }
 }
@@ -181,6 +205,9 @@ mod tests {
         assert!(p.clone().check().is_ok());
         assert!(p.clone().min_leaf(0).check().is_err());
         assert!(p.clone().max_depth(65).check().is_err());
+        assert!(p.clone().extrapolation(-0.1).check().is_err());
+        assert!(p.clone().extrapolation(f64::NAN).check().is_err());
+        assert!(p.clone().extrapolation(f64::INFINITY).check().is_ok());
         for f in [0.0, 1.0, -0.5, f64::NAN] {
             let e = p
                 .clone()

@@ -55,6 +55,9 @@ pub struct Rule {
     pub conditions: Vec<Condition>,
     pub model: LinearModel,
     pub stats: Option<LeafStats>,
+    /// The interval the rule's predictions are clamped into (the tree leaf's bounds).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bounds: Option<[f64; 2]>,
 }
 
 impl Rule {
@@ -92,10 +95,13 @@ impl RuleSet {
             self.feature_names.len(),
             "RuleSet::predict needs one value per feature"
         );
-        self.rules
-            .iter()
-            .find(|r| r.covers(x))
-            .map(|r| r.model.predict(x))
+        self.rules.iter().find(|r| r.covers(x)).map(|r| {
+            let p = r.model.predict(x);
+            match r.bounds {
+                Some([lo, hi]) => p.clamp(lo, hi),
+                None => p,
+            }
+        })
     }
 
     /// The rules as exact text (parse it back with [`RuleSet::parse`]).
@@ -155,7 +161,15 @@ impl RuleSet {
                     .as_ref()
                     .map(|u| format!(" {u}"))
                     .unwrap_or_default();
-                out.push_str(&format!("  [n={}, rmse={}{unit}]", s.n, num(s.rmse)));
+                let bounds = rule
+                    .bounds
+                    .map(|[lo, hi]| format!(", within={}..{}{unit}", num(lo), num(hi)))
+                    .unwrap_or_default();
+                out.push_str(&format!(
+                    "  [n={}, rmse={}{unit}{bounds}]",
+                    s.n,
+                    num(s.rmse)
+                ));
             }
             out.push('\n');
         }
@@ -251,10 +265,16 @@ impl ModelTree {
 
 fn collect(tree: &ModelTree, i: usize, path: &mut Vec<Condition>, rules: &mut Vec<Rule>) {
     match &tree.nodes[i] {
-        Node::Leaf { model, n, rmse, .. } => rules.push(Rule {
+        Node::Leaf {
+            model,
+            n,
+            rmse,
+            bounds,
+        } => rules.push(Rule {
             conditions: path.clone(),
             model: model.clone(),
             stats: Some(LeafStats { n: *n, rmse: *rmse }),
+            bounds: *bounds,
         }),
         Node::Split {
             feature,

@@ -154,9 +154,12 @@ fn parse_rule(s: &str, target: &str, features: &[String]) -> Result<Rule, String
         }
         p.i += 1;
     }
-    let stats = match p.toks.get(p.i) {
-        None => None,
-        Some(t) if !t.quoted && t.text.starts_with('[') => Some(parse_stats(&s[t.at..])?),
+    let (stats, bounds) = match p.toks.get(p.i) {
+        None => (None, None),
+        Some(t) if !t.quoted && t.text.starts_with('[') => {
+            let (stats, bounds) = parse_stats(&s[t.at..])?;
+            (Some(stats), bounds)
+        }
         Some(t) => return Err(format!("unexpected `{}` after the model", t.text)),
     };
     Ok(Rule {
@@ -166,18 +169,27 @@ fn parse_rule(s: &str, target: &str, features: &[String]) -> Result<Rule, String
             terms,
         },
         stats,
+        bounds,
     })
 }
 
-/// `[n=412, rmse=0.8 s]` (the unit is optional and not checked).
-fn parse_stats(s: &str) -> Result<LeafStats, String> {
-    let bad = || format!("expected `[n=COUNT, rmse=NUMBER]`, found `{s}`");
+/// `[n=412, rmse=0.8 s]` or `[n=412, rmse=0.8 s, within=0.5..13.5 s]` (the unit is optional
+/// and not checked).
+fn parse_stats(s: &str) -> Result<(LeafStats, Option<[f64; 2]>), String> {
+    let bad = || {
+        format!(
+            "expected `[n=COUNT, rmse=NUMBER]` or `[n=COUNT, rmse=NUMBER, within=LOW..HIGH]`, found `{s}`"
+        )
+    };
     let inner = s
         .trim()
         .strip_prefix('[')
         .and_then(|x| x.strip_suffix(']'))
         .ok_or_else(bad)?;
-    let (n, rmse) = inner.split_once(',').ok_or_else(bad)?;
+    let mut parts = inner.split(',');
+    let (Some(n), Some(rmse)) = (parts.next(), parts.next()) else {
+        return Err(bad());
+    };
     let n = n
         .trim()
         .strip_prefix("n=")
@@ -190,7 +202,31 @@ fn parse_stats(s: &str) -> Result<LeafStats, String> {
         .and_then(|v| v.parse::<f64>().ok())
         .filter(|v| v.is_finite())
         .ok_or_else(bad)?;
-    Ok(LeafStats { n, rmse })
+    let bounds = match parts.next() {
+        None => None,
+        Some(w) => {
+            let (lo, hi) = w
+                .trim()
+                .strip_prefix("within=")
+                .and_then(|v| v.split_once(".."))
+                .ok_or_else(bad)?;
+            // The number, then the unit if any.
+            let num = |v: &str| {
+                v.split_whitespace()
+                    .next()
+                    .and_then(|v| v.parse::<f64>().ok())
+                    .filter(|v| v.is_finite())
+            };
+            match (num(lo), num(hi)) {
+                (Some(lo), Some(hi)) if lo <= hi => Some([lo, hi]),
+                _ => return Err(bad()),
+            }
+        }
+    };
+    if parts.next().is_some() {
+        return Err(bad());
+    }
+    Ok((LeafStats { n, rmse }, bounds))
 }
 
 struct Parser<'a> {
@@ -340,6 +376,21 @@ mod tests {
         );
         assert!(RuleSet::parse("IF TRUE THEN y = 1\n").is_err());
         assert!(RuleSet::parse("").is_err());
+        // Leaf bounds: read back, and refused the wrong way round.
+        let within = TEXT.replace(
+            "[n=412, rmse=0.8 s]",
+            "[n=412, rmse=0.8 s, within=0.5..13.5 s]",
+        );
+        let rs = RuleSet::parse(&within).unwrap();
+        assert_eq!(rs.rules[0].bounds, Some([0.5, 13.5]));
+        assert_eq!(rs.rules[1].bounds, None);
+        let bad = TEXT.replace("[n=412, rmse=0.8 s]", "[n=412, rmse=0.8 s, within=9..1]");
+        assert!(
+            RuleSet::parse(&bad)
+                .unwrap_err()
+                .to_string()
+                .contains("within=LOW..HIGH")
+        );
         let bad = TEXT.replace("[n=412, rmse=0.8 s]", "[n=x]");
         assert!(
             RuleSet::parse(&bad)

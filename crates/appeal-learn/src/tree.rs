@@ -28,6 +28,12 @@ pub enum Node {
         model: LinearModel,
         n: usize,
         rmse: f64,
+        /// Predictions are clamped into `[lo, hi]`: the targets of the training examples that
+        /// reached the leaf, widened by the `extrapolation` parameter (see
+        /// [`ModelTreeParams::extrapolation`]). Absent in files written before it existed, and
+        /// for leaves no example reached: those predict unbounded.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        bounds: Option<[f64; 2]>,
     },
 }
 
@@ -89,7 +95,13 @@ impl ModelTree {
                         *right
                     }
                 }
-                Node::Leaf { model, .. } => return model.predict(x),
+                Node::Leaf { model, bounds, .. } => {
+                    let p = model.predict(x);
+                    return match bounds {
+                        Some([lo, hi]) => p.clamp(*lo, *hi),
+                        None => p,
+                    };
+                }
             }
         }
     }

@@ -52,7 +52,7 @@ fn recovers_a_known_piecewise_linear_function() {
     ];
     let mut found = [false; 3];
     for node in tree.nodes() {
-        if let Node::Leaf { model, n, rmse } = node {
+        if let Node::Leaf { model, n, rmse, .. } = node {
             let k = truths
                 .iter()
                 .position(|(c, _)| (model.intercept - c).abs() < 0.05)
@@ -136,7 +136,10 @@ fn the_paper_setting_gives_a_small_rule_set() {
 fn reduced_error_pruning_matches_the_unpruned_tree_before_pruning() {
     let all = common::piecewise(1200, 4, 0.5);
     let split = all.split(9, 0.25, 0.0).unwrap();
-    let params = ModelTree::params().smoothing(false);
+    // Unbounded leaves: pruning decides on the grown models as they are.
+    let params = ModelTree::params()
+        .smoothing(false)
+        .extrapolation(f64::INFINITY);
     let pruned = params
         .clone()
         .check()
@@ -322,4 +325,60 @@ fn smoothing_is_folded_into_one_linear_model_per_leaf() {
         smooth.evaluate(&test, "t").unwrap().rmse,
     );
     assert!(s < p * 1.15, "smoothed {s} vs plain {p}");
+}
+
+/// y = 1 + 2·x on x ∈ [0, 1]: a single leaf whose targets lie in [1, 3].
+fn a_line() -> Dataset {
+    let rows: Vec<Vec<f64>> = (0..200).map(|i| vec![i as f64 / 199.0]).collect();
+    let y = rows.iter().map(|x| 1.0 + 2.0 * x[0]).collect();
+    Dataset::new(vec!["x".into()], "y", rows, y).unwrap()
+}
+
+#[test]
+fn a_leaf_extrapolates_at_most_its_share_beyond_its_targets() {
+    let data = a_line();
+    let tree = ModelTree::params().max_depth(0).fit(&data).unwrap();
+    // Inside the data: the line itself.
+    assert!((tree.predict(&[0.5]) - 2.0).abs() < 1e-9);
+    // Far outside: at most half the targets' range (2) beyond them, [0, 4].
+    assert!((tree.predict(&[100.0]) - 4.0).abs() < 1e-9);
+    assert!((tree.predict(&[-100.0]) - 0.0).abs() < 1e-9);
+    let wider = ModelTree::params()
+        .max_depth(0)
+        .extrapolation(2.0)
+        .fit(&data)
+        .unwrap();
+    assert!((wider.predict(&[100.0]) - 7.0).abs() < 1e-9);
+    // Unbounded, as M5.
+    let free = ModelTree::params()
+        .max_depth(0)
+        .extrapolation(f64::INFINITY)
+        .fit(&data)
+        .unwrap();
+    assert!((free.predict(&[100.0]) - 201.0).abs() < 1e-6);
+}
+
+#[test]
+fn leaf_bounds_survive_the_model_file_and_old_files_still_load() {
+    let tree = ModelTree::params().max_depth(0).fit(&a_line()).unwrap();
+    let json = tree.to_json();
+    assert!(json.contains("\"bounds\""), "{json}");
+    let back = ModelTree::from_json(&json, "m.json").unwrap();
+    assert_eq!(back.predict(&[100.0]), tree.predict(&[100.0]));
+    // A file from before the bounds: predictions unbounded.
+    let mut v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let leaf = &mut v["nodes"][0];
+    assert_eq!(leaf["bounds"], serde_json::json!([0.0, 4.0]), "{json}");
+    leaf.as_object_mut().unwrap().remove("bounds");
+    let old = ModelTree::from_json(&v.to_string(), "old.json").unwrap();
+    assert!((old.predict(&[100.0]) - 201.0).abs() < 1e-6);
+    // Bounds the wrong way round are refused, naming the leaf.
+    v["nodes"][0]["bounds"] = serde_json::json!([4.0, 0.0]);
+    let e = ModelTree::from_json(&v.to_string(), "bad.json")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("bad.json") && e.contains("leaf 0") && e.contains("bounds"),
+        "{e}"
+    );
 }

@@ -57,6 +57,11 @@ pub struct CollectSection {
     pub examples: usize,
     /// Navigation tasks per episode.
     pub tasks_per_episode: usize,
+    /// The world the training data are collected in (the `[world]` format); without it, the
+    /// experiment's `[world]`. The paper's Experiment 1 learned in the simulator and drove the
+    /// physical robot with what it learned: an empty `[collect.world]` is the simulator's own
+    /// world (its default noise, nobody walking) while `[world]` stands for the physical robot.
+    pub world: Option<WorldFile>,
 }
 
 /// How the cost model is learned.
@@ -77,6 +82,9 @@ pub struct LearnSection {
     pub test_fraction: f64,
     /// M5 smoothing of the leaves.
     pub smoothing: bool,
+    /// How far a leaf's predictions may go beyond its training targets, as a share of their
+    /// range (`inf`: unbounded, as M5).
+    pub extrapolation: f64,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -149,6 +157,7 @@ impl Default for CollectSection {
         CollectSection {
             examples: 7000,
             tasks_per_episode: 10,
+            world: None,
         }
     }
 }
@@ -163,6 +172,7 @@ impl Default for LearnSection {
             prune_fraction: 0.25,
             test_fraction: 0.2,
             smoothing: false,
+            extrapolation: appeal_learn::DEFAULT_EXTRAPOLATION,
         }
     }
 }
@@ -326,6 +336,7 @@ impl ExperimentConfig {
                 PruningChoice::None => Pruning::None,
             })
             .smoothing(l.smoothing)
+            .extrapolation(l.extrapolation)
     }
 
     /// The config as TOML (written beside every report).
@@ -355,5 +366,24 @@ mod tests {
         assert!(e.to_string().contains("fast"), "{e}");
         let e = ExperimentConfig::parse("colour = 1\n", Path::new("e.toml")).unwrap_err();
         assert!(e.to_string().contains("colour"), "{e}");
+        let e = ExperimentConfig::parse("[collect.world.people]\ncrowd = 3\n", Path::new("e.toml"))
+            .unwrap_err();
+        assert!(e.to_string().contains("crowd"), "{e}");
+    }
+
+    #[test]
+    fn an_empty_collect_world_is_the_simulators_own() {
+        let c =
+            ExperimentConfig::parse("[world.people]\ncount = 4\n", Path::new("x.toml")).unwrap();
+        assert_eq!(c.collect.world, None);
+        let c = ExperimentConfig::parse(
+            "[world.people]\ncount = 4\n[collect.world]\n",
+            Path::new("x.toml"),
+        )
+        .unwrap();
+        assert_eq!(c.collect.world, Some(WorldFile::default()));
+        assert_eq!(c.world.people.count, 4);
+        let back = ExperimentConfig::parse(&c.to_toml(), Path::new("x.toml")).unwrap();
+        assert_eq!(back, c);
     }
 }

@@ -20,7 +20,7 @@ use appeal_agent::{
     AgentConfig, ApproachRecord, CostModel, LearnedModel, PolicySpec, ProjectionMode, TaskOutcome,
 };
 use appeal_learn::{LearnError, Metrics, ModelTree};
-use appeal_sim::SimConfig;
+use appeal_sim::{SimConfig, WorldFile};
 use rayon::prelude::*;
 use std::sync::Arc;
 use thiserror::Error;
@@ -147,8 +147,13 @@ pub struct ExperimentResult {
 
 /// Sets up the scenario an experiment drives in.
 pub fn experiment_scenario(config: &ExperimentConfig) -> Result<Scenario, ExperimentError> {
+    scenario_in(config, &config.world)
+}
+
+/// The experiment's map and goals in `world`.
+fn scenario_in(config: &ExperimentConfig, world: &WorldFile) -> Result<Scenario, ExperimentError> {
     let mut sim = SimConfig::default();
-    config.world.apply_to(&mut sim);
+    world.apply_to(&mut sim);
     let agent = AgentConfig::default();
     let scenario = match (&config.scenario.map, &config.scenario.goals) {
         (Some(map), Some(goals)) => Scenario::from_files(map, goals, sim, agent)?,
@@ -221,8 +226,15 @@ pub fn run_experiment(
                 goals: tour.clone(),
                 ..CollectOptions::default()
             };
+            // In the simulator, when the experiment says so (the paper's Experiment 1).
+            let simulator = match &config.collect.world {
+                Some(world) => Some(scenario_in(&config, world)?),
+                None => None,
+            };
             progress.stage(Stage::Collect, opts.examples as u64);
-            let collection = collect(&scenario, &opts, |n| progress.set(n as u64))?;
+            let collection = collect(simulator.as_ref().unwrap_or(&scenario), &opts, |n| {
+                progress.set(n as u64)
+            })?;
             if collection.examples.len() < 10 {
                 return Err(ExperimentError::TooFewExamples(collection.examples.len()));
             }

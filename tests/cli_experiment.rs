@@ -1,0 +1,74 @@
+//! `appeal experiment` as a user runs it: a tiny experiment file, the command-line overrides.
+
+use std::process::{Command, Output};
+
+fn appeal(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_appeal"))
+        .args(args)
+        .output()
+        .expect("the appeal binary runs")
+}
+
+const TINY: &str = r#"
+name = "tiny"
+seed = 4
+[scenario]
+tour = ["g0", "g2"]
+[collect]
+examples = 40
+tasks_per_episode = 2
+[evaluate]
+methods = ["default", "proj"]
+runs = 3
+[stats]
+resamples = 99
+"#;
+
+#[test]
+fn runs_on_the_command_line_overrides_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("tiny.toml");
+    std::fs::write(&file, TINY).unwrap();
+    let out = dir.path().join("out");
+    let o = appeal(&[
+        "experiment",
+        file.to_str().unwrap(),
+        "--runs",
+        "1",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let times = std::fs::read_to_string(out.join("times.csv")).unwrap();
+    // Two methods, one run each, a tour of two tasks (there and back).
+    let runs: Vec<&str> = times
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(1).unwrap())
+        .collect();
+    assert_eq!(runs, ["0"; 4], "{times}");
+    let config = std::fs::read_to_string(out.join("config.toml")).unwrap();
+    assert!(config.contains("runs = 1"), "{config}");
+    // The file itself is left as it was.
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), TINY);
+}
+
+#[test]
+fn zero_runs_is_refused_with_the_option_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("tiny.toml");
+    std::fs::write(&file, TINY).unwrap();
+    let out = dir.path().join("out");
+    let o = appeal(&[
+        "experiment",
+        file.to_str().unwrap(),
+        "--runs",
+        "0",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("--runs"), "{err}");
+    assert!(!out.exists(), "nothing is written for a refused command");
+}
