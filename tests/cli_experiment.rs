@@ -1,5 +1,6 @@
 //! `appeal experiment` as a user runs it: a tiny experiment file, the command-line overrides.
 
+use std::path::PathBuf;
 use std::process::{Command, Output};
 
 fn appeal(args: &[&str]) -> Output {
@@ -24,8 +25,9 @@ runs = 3
 resamples = 99
 "#;
 
-#[test]
-fn runs_on_the_command_line_overrides_the_file() {
+/// `appeal experiment TINY --runs RUNS -o OUT` in a fresh folder: the output, the experiment
+/// file, OUT, and the folder (kept alive).
+fn tiny_with_runs(runs: &str) -> (Output, PathBuf, PathBuf, tempfile::TempDir) {
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("tiny.toml");
     std::fs::write(&file, TINY).unwrap();
@@ -34,10 +36,16 @@ fn runs_on_the_command_line_overrides_the_file() {
         "experiment",
         file.to_str().unwrap(),
         "--runs",
-        "1",
+        runs,
         "-o",
         out.to_str().unwrap(),
     ]);
+    (o, file, out, dir)
+}
+
+#[test]
+fn runs_on_the_command_line_overrides_the_file() {
+    let (o, file, out, _dir) = tiny_with_runs("1");
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let times = std::fs::read_to_string(out.join("times.csv")).unwrap();
     // Two methods, one run each, a tour of two tasks (there and back).
@@ -55,18 +63,7 @@ fn runs_on_the_command_line_overrides_the_file() {
 
 #[test]
 fn zero_runs_is_refused_with_the_option_named() {
-    let dir = tempfile::tempdir().unwrap();
-    let file = dir.path().join("tiny.toml");
-    std::fs::write(&file, TINY).unwrap();
-    let out = dir.path().join("out");
-    let o = appeal(&[
-        "experiment",
-        file.to_str().unwrap(),
-        "--runs",
-        "0",
-        "-o",
-        out.to_str().unwrap(),
-    ]);
+    let (o, _, out, _dir) = tiny_with_runs("0");
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("--runs"), "{err}");

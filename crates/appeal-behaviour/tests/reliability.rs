@@ -190,6 +190,22 @@ fn takes_the_one_passable_gap_beside_a_box() {
     }
 }
 
+/// A 10 m × 2 m corridor, free for x ∈ [0.5, 10.5], y ∈ [0.5, 2.5] (walls 0.5 m thick).
+fn corridor() -> OccupancyGrid {
+    draw(
+        &[
+            "######################",
+            "#....................#",
+            "#....................#",
+            "#....................#",
+            "#....................#",
+            "######################",
+        ],
+        0.5,
+        0.05,
+    )
+}
+
 /// The true world: `map` with 0.5 m × 0.4 m boxes (centres given) the map does not show.
 fn with_boxes(map: &OccupancyGrid, centres: &[Vec2]) -> OccupancyGrid {
     let mut world = map.clone();
@@ -206,19 +222,8 @@ fn with_boxes(map: &OccupancyGrid, centres: &[Vec2]) -> OccupancyGrid {
 /// it passes the box through the other.
 #[test]
 fn local_planning_keeps_out_of_a_gap_it_is_told_is_shut() {
-    // A 10 m × 2 m corridor (walls 0.5 m thick), a 0.5 m × 0.4 m box in its middle: gaps of 0.8 m.
-    let map = draw(
-        &[
-            "######################",
-            "#....................#",
-            "#....................#",
-            "#....................#",
-            "#....................#",
-            "######################",
-        ],
-        0.5,
-        0.05,
-    );
+    // A 0.5 m × 0.4 m box in the corridor's middle: gaps of 0.8 m.
+    let map = corridor();
     let mut world = map.clone();
     let (bx, by) = (5.5, 1.5);
     fill(&mut world, bx - 0.25, by - 0.2, bx + 0.25, by + 0.2);
@@ -312,18 +317,7 @@ fn corridor_scan(pose: Pose2, y0: f64, y1: f64, disc: Option<(Vec2, f64)>) -> La
 /// clear, the robot drives on at once.
 #[test]
 fn drives_on_when_the_person_ahead_has_walked_on() {
-    let map = draw(
-        &[
-            "######################",
-            "#....................#",
-            "#....................#",
-            "#....................#",
-            "#....................#",
-            "######################",
-        ],
-        0.5,
-        0.05,
-    );
+    let map = corridor();
     let sim = SimConfig::noiseless();
     let ctx = context(&map, &sim);
     let pose = Pose2::new(2.0, 1.5, 0.0);
