@@ -16,7 +16,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::linear::LinearModel;
-use crate::tree::{ModelTree, Node};
+use crate::tree::{ModelTree, Node, bounded};
 
 /// The bounds a rule puts on one feature: `lower < x <= upper` (either may be absent).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -95,13 +95,10 @@ impl RuleSet {
             self.feature_names.len(),
             "RuleSet::predict needs one value per feature"
         );
-        self.rules.iter().find(|r| r.covers(x)).map(|r| {
-            let p = r.model.predict(x);
-            match r.bounds {
-                Some([lo, hi]) => p.clamp(lo, hi),
-                None => p,
-            }
-        })
+        self.rules
+            .iter()
+            .find(|r| r.covers(x))
+            .map(|r| bounded(r.model.predict(x), r.bounds))
     }
 
     /// The rules as exact text (parse it back with [`RuleSet::parse`]).

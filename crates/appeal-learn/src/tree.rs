@@ -37,6 +37,14 @@ pub enum Node {
     },
 }
 
+/// `p` clamped into a leaf's (or rule's) `bounds`, if it has any.
+pub(crate) fn bounded(p: f64, bounds: Option<[f64; 2]>) -> f64 {
+    match bounds {
+        Some([lo, hi]) => p.clamp(lo, hi),
+        None => p,
+    }
+}
+
 /// What fitting saw: errors on the examples used to grow the tree and on the pruning set.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -95,13 +103,7 @@ impl ModelTree {
                         *right
                     }
                 }
-                Node::Leaf { model, bounds, .. } => {
-                    let p = model.predict(x);
-                    return match bounds {
-                        Some([lo, hi]) => p.clamp(*lo, *hi),
-                        None => p,
-                    };
-                }
+                Node::Leaf { model, bounds, .. } => return bounded(model.predict(x), *bounds),
             }
         }
     }
