@@ -1,46 +1,37 @@
 //! `appeal stress`: how reliable is navigation when the world is not the map?
 
-use super::common::{load_agent, load_sim, prepare_out_dir, write_file};
+use super::common::{ScenarioArgs, load_agent, load_sim, prepare_out_dir, write_file};
 use anyhow::{Context, bail};
 use appeal_agent::{PolicySpec, ProjectionMode};
 use appeal_lab::Scenario;
 use appeal_lab::stress::{StressOptions, StressReport, TARGET_RATE, stress};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::fmt::Write as _;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-/// Measure reliability: many random navigation tasks on several generated offices.
+/// Measure reliability: many random navigation tasks, on generated offices or on a map of yours.
 ///
-/// Each episode is one seeded robot driving a random walk over the goals of one generated office
-/// (office seeds FIRST, FIRST+1, …), through the full execution layer with alternative expansions.
-/// Pass a WORLD.toml with boxes and people (e.g. experiments/worlds/busy.toml) to make the world
-/// differ from the map. Prints the tasks that failed unrecoverably, by reason, with a command that
-/// reproduces each; the paper reports fewer than 1 in 1000. Writes OUT/stress.json and
-/// OUT/failures.txt (the HTN plan of every failed task).
+/// Each episode is one seeded robot driving a random walk over the goals, through the full
+/// execution layer with alternative expansions. Without MAP the episodes are spread over generated
+/// offices (office seeds N, N+1, … from --office-seed); with MAP and --goals they all drive that
+/// building. Pass a WORLD.toml with boxes and people (e.g. experiments/worlds/busy.toml) to make
+/// the world differ from the map. Prints the tasks that failed unrecoverably, by reason, with a
+/// command that reproduces each; the paper reports fewer than 1 in 1000. Writes OUT/stress.json,
+/// OUT/failures.txt (the HTN plan of every failed task) and OUT/failures/*.png (its trajectory).
 #[derive(Debug, clap::Args)]
 pub struct StressArgs {
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
     /// Navigation tasks in all.
     #[arg(long, default_value_t = 1000)]
     pub tasks: usize,
-    /// How many generated offices the tasks are spread over.
+    /// How many generated offices the tasks are spread over (without MAP).
     #[arg(long, default_value_t = 10)]
     pub offices: u64,
-    /// Seed of the first office; the others follow it.
-    #[arg(long, default_value_t = 1, value_name = "FIRST")]
-    pub first_office: u64,
     /// Navigation tasks per episode (one seeded robot each).
     #[arg(long, default_value_t = 10)]
     pub tasks_per_episode: usize,
-    /// How the world differs from the map: boxes, people, noise (WORLD.toml).
-    #[arg(long, value_name = "WORLD.toml")]
-    pub world: Option<PathBuf>,
-    /// The simulated robot (SIM.toml); defaults to a Pioneer II.
-    #[arg(long, value_name = "SIM.toml")]
-    pub sim: Option<PathBuf>,
-    /// The execution layer's configuration (AGENT.toml).
-    #[arg(long, value_name = "AGENT.toml")]
-    pub config: Option<PathBuf>,
     /// Expansion policy: default, random, coded, proj or proj:K.
     #[arg(long, default_value = "random")]
     pub policy: PolicySpec,
@@ -66,16 +57,22 @@ pub struct StressArgs {
     pub force: bool,
 }
 
-const FILES: [&str; 2] = ["stress.json", "failures.txt"];
+const FILES: [&str; 3] = ["stress.json", "failures.txt", "failures"];
 
 impl StressArgs {
     /// The `appeal run` command line that replays one episode's goals up to a task.
     fn reproduce(&self, office_seed: u64, seed: u64, sequence: &[String]) -> String {
-        let mut s = format!("appeal run --office-seed {office_seed}");
+        let sc = &self.scenario;
+        let mut s = match (&sc.map, &sc.goals) {
+            (Some(map), Some(goals)) => {
+                format!("appeal run {} --goals {}", map.display(), goals.display())
+            }
+            _ => format!("appeal run --office-seed {office_seed}"),
+        };
         for (flag, path) in [
-            ("--world", &self.world),
-            ("--sim", &self.sim),
-            ("--config", &self.config),
+            ("--world", &sc.world),
+            ("--sim", &sc.sim),
+            ("--config", &sc.config),
         ] {
             if let Some(p) = path {
                 let _ = write!(s, " {flag} {}", p.display());
@@ -102,8 +99,14 @@ pub fn run(args: StressArgs) -> anyhow::Result<()> {
         bail!("--offices must be at least 1");
     }
     prepare_out_dir(&args.out, &FILES, args.force)?;
-    let sim = load_sim(args.sim.as_deref(), args.world.as_deref())?;
-    let agent = load_agent(args.config.as_deref())?;
+    // A map of the user's own: every episode drives it (loaded once, checked before any robot
+    // moves); otherwise the generated offices.
+    let map = match args.scenario.map {
+        Some(_) => Some(args.scenario.load()?),
+        None => None,
+    };
+    let sim = load_sim(args.scenario.sim.as_deref(), args.scenario.world.as_deref())?;
+    let agent = load_agent(args.scenario.config.as_deref())?;
     let model = match (&args.model, args.policy.needs_model()) {
         (Some(m), true) => Some(super::policy::load_model(m)?),
         (None, true) => bail!("--policy {} needs --model MODEL.json", args.policy),
@@ -117,12 +120,25 @@ pub fn run(args: StressArgs) -> anyhow::Result<()> {
         .num_threads(args.jobs.unwrap_or(0))
         .build()
         .context("cannot start worker threads")?;
-    let seeds: Vec<u64> = (0..args.offices).map(|k| args.first_office + k).collect();
+    let first = args.scenario.office_seed;
+    let seeds: Vec<u64> = match map {
+        Some(_) => vec![first],
+        None => (0..args.offices).map(|k| first + k).collect(),
+    };
+    let pictures = args.out.join("failures");
+    if args.force && pictures.exists() {
+        std::fs::remove_dir_all(&pictures)
+            .with_context(|| format!("cannot remove the old {}", pictures.display()))?;
+    }
+    std::fs::create_dir_all(&pictures)
+        .with_context(|| format!("cannot create {}", pictures.display()))?;
     let opts = StressOptions {
         tasks: args.tasks,
         tasks_per_episode: args.tasks_per_episode,
         seed: args.seed,
+        pictures: Some(pictures),
     };
+    let mut map = map;
 
     let bar = ProgressBar::new(args.tasks as u64);
     bar.set_style(
@@ -135,7 +151,10 @@ pub fn run(args: StressArgs) -> anyhow::Result<()> {
     let mut report = pool.install(|| {
         stress(
             &seeds,
-            |seed| Scenario::generated(seed, sim.clone(), agent.clone()),
+            |seed| match map.take() {
+                Some(scenario) => Ok(scenario),
+                None => Scenario::generated(seed, sim.clone(), agent.clone()),
+            },
             &opts,
             |scenario, seed| {
                 spec.build(
@@ -161,20 +180,40 @@ pub fn run(args: StressArgs) -> anyhow::Result<()> {
         &args.out.join("stress.json"),
         serde_json::to_string_pretty(&report)?,
     )?;
-    write_file(&args.out.join("failures.txt"), failures_text(&report))?;
-    print_report(&report, wall);
+    let site = args.scenario.map.as_deref();
+    write_file(&args.out.join("failures.txt"), failures_text(&report, site))?;
+    print_report(&report, wall, site);
     println!("wrote {}", args.out.display());
     Ok(())
 }
 
-fn failures_text(report: &StressReport) -> String {
+/// Where a failure happened: the map's file name, or the generated office's seed.
+fn place(site: Option<&Path>, office_seed: u64) -> String {
+    match site {
+        Some(map) => map
+            .file_name()
+            .map_or_else(|| map.display().to_string(), |n| n.to_string_lossy().into()),
+        None => format!("office {office_seed}"),
+    }
+}
+
+fn failures_text(report: &StressReport, site: Option<&Path>) -> String {
     let mut s = String::new();
     for f in &report.failures {
         let _ = writeln!(
             s,
-            "## {} — {} (office {}, episode {}, seed {}), {:.1} s, {} recoveries",
-            f.task, f.reason, f.office_seed, f.episode, f.seed, f.seconds, f.recoveries
+            "## {} — {} ({}, episode {}, seed {}), {:.1} s, {} recoveries",
+            f.task,
+            f.reason,
+            place(site, f.office_seed),
+            f.episode,
+            f.seed,
+            f.seconds,
+            f.recoveries
         );
+        if let Some(p) = &f.picture {
+            let _ = writeln!(s, "picture: failures/{p}");
+        }
         if let Some(d) = &f.detail {
             let _ = writeln!(s, "{d}");
         }
@@ -211,12 +250,15 @@ fn failures_text(report: &StressReport) -> String {
     s
 }
 
-fn print_report(r: &StressReport, wall: f64) {
+fn print_report(r: &StressReport, wall: f64, site: Option<&Path>) {
+    let on = match site {
+        Some(_) => place(site, 0),
+        None => format!("{} offices", r.offices.len()),
+    };
     println!(
-        "{}: {} tasks on {} offices ({} episodes), {} done, {} failed unrecoverably (rate {:.4}; the paper: < {TARGET_RATE}) — {}",
+        "{}: {} tasks on {on} ({} episodes), {} done, {} failed unrecoverably (rate {:.4}; the paper: < {TARGET_RATE}) — {}",
         r.policy,
         r.tasks,
-        r.offices.len(),
         r.episodes,
         r.done,
         r.failed,
@@ -263,9 +305,9 @@ fn print_report(r: &StressReport, wall: f64) {
     );
     for f in r.failures.iter().take(20) {
         println!(
-            "  {:>9}  office {:>3}  {:<10} {:>6.1} s  {}",
+            "  {:>9}  {:>10}  {:<10} {:>6.1} s  {}",
             f.reason,
-            f.office_seed,
+            place(site, f.office_seed),
             f.task,
             f.seconds,
             f.reproduce.as_deref().unwrap_or("")

@@ -39,7 +39,8 @@ pub struct AgentConfig {
     /// three times the first.
     pub task_time_base: f64,
     pub task_time_per_metre: f64,
-    /// The MDP planner's cost map (robot radius, clearance preference).
+    /// The MDP planner's cost map (robot radius, clearance preference). The radius it plans with
+    /// is at least [`planning_radius`](Self::planning_radius): what the dynamic window drives.
     pub costmap: CostMapParams,
     /// The passage segmentation the path features count cells of.
     pub segmentation: SegmentationParams,
@@ -98,6 +99,19 @@ fn field(field: &'static str, message: impl Into<String>) -> ConfigError {
 }
 
 impl AgentConfig {
+    /// The clearance (m, between cell centres, as the cost map measures it) the MDP planner
+    /// requires of every cell of a path on a map of `resolution`: the cost map's radius, but never
+    /// less than the least distance the dynamic window keeps from an obstacle's surface
+    /// ([`DwaConfig::floor_radius`](appeal_behaviour::DwaConfig::floor_radius)) plus the half cell
+    /// between a cell's centre and its surface. A path through a gap the controller will not drive
+    /// through is a planning error: on a real map it ends "blocked" in front of the gap, every
+    /// alternative expansion tried, instead of going the long way or being rejected at the start.
+    pub fn planning_radius(&self, resolution: f64) -> f64 {
+        self.costmap
+            .robot_radius
+            .max(self.behaviour.dwa.floor_radius() + 0.5 * resolution)
+    }
+
     /// Checks every field once; after this the run loop trusts the values.
     pub fn validate(&self) -> Result<(), ConfigError> {
         let positive = |name: &'static str, v: f64| {

@@ -13,7 +13,7 @@ use appeal_core::Pose2;
 use appeal_core::Vec2;
 use appeal_map::distance::{DistanceField, Obstacles};
 use appeal_map::{Cell, OccupancyGrid, Segmentation};
-use appeal_mdp::{CostMap, PlanError, Policy, PolicySolver};
+use appeal_mdp::{CostMap, CostMapParams, PlanError, Policy, PolicySolver};
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 
@@ -26,9 +26,9 @@ pub struct World {
     config: AgentConfig,
     solver: PolicySolver,
     policies: Mutex<HashMap<Cell, Arc<Policy>>>,
-    /// Distance to occupied cells (not unknown ones), for Monte Carlo localization's likelihood
-    /// field.
-    occupied_field: Option<DistanceField>,
+    /// Distance to the nearest non-free cell: the planner's clearance and Monte Carlo
+    /// localization's likelihood field.
+    field: DistanceField,
 }
 
 impl World {
@@ -38,14 +38,18 @@ impl World {
         let field = DistanceField::from_grid(&grid, Obstacles::OccupiedOrUnknown);
         let segmentation = Segmentation::compute(&grid, &config.segmentation)
             .map_err(|e| ConfigError::Segmentation(e.to_string()))?;
-        let costmap = CostMap::from_distance(&grid, &field, config.costmap)
+        let radius = config.planning_radius(grid.resolution());
+        let costmap_params = CostMapParams {
+            robot_radius: radius,
+            preferred_clearance: config.costmap.preferred_clearance.max(radius),
+            ..config.costmap
+        };
+        let costmap = CostMap::from_distance(&grid, &field, costmap_params)
             .map_err(|e| ConfigError::CostMap(e.to_string()))?;
         let behaviour = BehaviourContext::with_field(&field, config.behaviour.clone())
             .map_err(|e| ConfigError::Behaviour(e.to_string()))?;
-        let occupied_field = matches!(config.localization, LocalizationConfig::MonteCarlo(_))
-            .then(|| DistanceField::from_grid(&grid, Obstacles::Occupied));
         Ok(World {
-            occupied_field,
+            field,
             grid,
             segmentation,
             costmap: Arc::new(costmap),
@@ -93,11 +97,11 @@ impl World {
     /// The configured localizer for a robot starting at `start` (map frame); `seed` feeds Monte
     /// Carlo localization.
     pub fn localizer(&self, start: Pose2, seed: u64) -> Result<Box<dyn Localizer>, ConfigError> {
-        match (&self.config.localization, &self.occupied_field) {
-            (LocalizationConfig::MonteCarlo(params), Some(field)) => {
+        match &self.config.localization {
+            LocalizationConfig::MonteCarlo(params) => {
                 let mcl = appeal_localization::MonteCarloLocalizer::tracking(
                     &self.grid,
-                    field,
+                    &self.field,
                     (**params).clone(),
                     start,
                     seed,

@@ -130,3 +130,98 @@ pub fn save_mission_picture(
     pic.legend_in_emptiest_corner(&legend, &[Colour::WHITE, palette::UNKNOWN])?;
     pic.save_png(path)
 }
+
+/// Metres of map shown around a failed task's trajectory in its picture.
+const FAILURE_MARGIN: f64 = 4.0;
+
+/// The part of `grid` within `margin` of the points (the whole grid when they span it), so a
+/// failure on a 100 m building is drawn at a scale where its corridor can be seen.
+fn crop_around(
+    grid: &appeal_map::OccupancyGrid,
+    points: &[Vec2],
+    margin: f64,
+) -> appeal_map::OccupancyGrid {
+    let geo = *grid.geometry();
+    let (mut lo, mut hi) = (
+        Vec2::new(f64::INFINITY, f64::INFINITY),
+        Vec2::new(f64::NEG_INFINITY, f64::NEG_INFINITY),
+    );
+    for &p in points {
+        let g = geo.world_to_grid(p);
+        lo = Vec2::new(lo.x.min(g.x), lo.y.min(g.y));
+        hi = Vec2::new(hi.x.max(g.x), hi.y.max(g.y));
+    }
+    if !(lo.x.is_finite() && hi.x.is_finite()) {
+        return grid.clone();
+    }
+    let cell = |v: f64, n: usize| ((v / geo.resolution).floor().max(0.0) as usize).min(n);
+    let (x0, y0) = (
+        cell(lo.x - margin, geo.width),
+        cell(lo.y - margin, geo.height),
+    );
+    let (x1, y1) = (
+        cell(hi.x + margin, geo.width - 1) + 1,
+        cell(hi.y + margin, geo.height - 1) + 1,
+    );
+    if x1 <= x0 || y1 <= y0 {
+        return grid.clone();
+    }
+    let corner = geo.grid_to_world(Vec2::new(
+        x0 as f64 * geo.resolution,
+        y0 as f64 * geo.resolution,
+    ));
+    let sub = appeal_map::GridGeometry {
+        width: x1 - x0,
+        height: y1 - y0,
+        resolution: geo.resolution,
+        origin: appeal_core::Pose2::new(corner.x, corner.y, geo.origin.theta),
+    };
+    let mut data = Vec::with_capacity(sub.len());
+    for y in y0..y1 {
+        for x in x0..x1 {
+            data.push(grid.value(appeal_map::Cell::new(x, y)));
+        }
+    }
+    appeal_map::OccupancyGrid::from_ros(sub, data).unwrap_or_else(|| grid.clone())
+}
+
+/// The picture of one failed task: the map around it, its goal, the true path (blue) and the
+/// pose estimate (grey) from the task's start to where it gave up, and the end pose.
+pub fn save_failure_picture(
+    grid: &appeal_map::OccupancyGrid,
+    segment: &[crate::mission::TrajectoryPoint],
+    goal: Vec2,
+    title: &str,
+    path: &Path,
+) -> Result<(), VizError> {
+    let truth: Vec<Vec2> = segment.iter().map(|p| p.truth.position()).collect();
+    let estimate: Vec<Vec2> = segment.iter().map(|p| p.estimate.position()).collect();
+    // Around where the robot drove, not out to a goal it may never have come near: the picture
+    // is for seeing why it gave up.
+    let shown = crop_around(grid, &truth, FAILURE_MARGIN);
+    let mut pic = MapPicture::occupancy(&shown)?;
+    if estimate.len() > 1 {
+        pic.polyline(&estimate, Stroke::new(Colour::GREY, 1))?;
+    }
+    if truth.len() > 1 {
+        pic.polyline(&truth, Stroke::new(Colour::BLUE, 2))?;
+    }
+    if let (Some(first), Some(last)) = (segment.first(), segment.last()) {
+        pic.pose(first.truth, 0.5, Colour::GREEN)?;
+        pic.pose(last.truth, 0.5, Colour::RED)?;
+        pic.pose(last.estimate, 0.5, Colour::GREY)?;
+    }
+    if shown.to_cell(goal).is_some() {
+        pic.disc(goal, 0.2, Colour::ORANGE)?;
+    }
+    pic.title(title)?;
+    let legend = [
+        LegendEntry::line("true path", Colour::BLUE),
+        LegendEntry::line("pose estimate", Colour::GREY),
+        LegendEntry::dot("start", Colour::GREEN),
+        LegendEntry::dot("end (truth)", Colour::RED),
+        LegendEntry::dot("goal", Colour::ORANGE),
+    ];
+    pic.legend_in_emptiest_corner(&legend, &[Colour::WHITE, palette::UNKNOWN])?;
+    pic.save_png(path)
+}

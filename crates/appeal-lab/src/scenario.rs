@@ -134,7 +134,8 @@ impl Scenario {
             .dwa
             .clone()
             .limited_to(sim.robot.v_max, sim.robot.omega_max());
-        appeal_map::validate_goals_for_radius(&grid, agent.costmap.robot_radius, &goals)?;
+        let radius = agent.planning_radius(grid.resolution());
+        appeal_map::validate_goals_for_radius(&grid, radius, &goals)?;
         let world = Arc::new(World::new(grid.clone(), agent)?);
         Ok(Scenario {
             source,

@@ -31,6 +31,7 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::Serialize;
 use std::collections::BTreeMap;
+use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Duration;
 use thiserror::Error;
@@ -57,6 +58,8 @@ pub struct StressOptions {
     pub tasks_per_episode: usize,
     /// Seed of the episodes' seeds and goal sequences.
     pub seed: u64,
+    /// Where to draw a picture of every failed task (`None`: no pictures).
+    pub pictures: Option<PathBuf>,
 }
 
 impl Default for StressOptions {
@@ -65,6 +68,7 @@ impl Default for StressOptions {
             tasks: 1000,
             tasks_per_episode: 10,
             seed: 1,
+            pictures: None,
         }
     }
 }
@@ -129,6 +133,11 @@ pub struct StressFailure {
     pub plan: Option<String>,
     /// A command line that reproduces it; filled in by the caller, which knows its own flags.
     pub reproduce: Option<String>,
+    /// The picture of its trajectory, relative to the pictures directory.
+    pub picture: Option<String>,
+    /// Why the picture could not be drawn (a missing picture must not cost the other results).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub picture_error: Option<String>,
 }
 
 /// An episode in which the robot's bumper fired.
@@ -236,6 +245,37 @@ fn mission_limit(scenario: &Scenario, sequence: &[usize]) -> Duration {
     Duration::from_secs_f64(total)
 }
 
+/// Draws a failed task's trajectory into `dir`; the file name.
+fn failure_picture(
+    scenario: &Scenario,
+    trajectory: &[crate::mission::TrajectoryPoint],
+    report: &TaskReport,
+    f: &StressFailure,
+    dir: &std::path::Path,
+) -> Result<String, appeal_viz::VizError> {
+    let from = trajectory.partition_point(|t| t.t < report.started - 1e-9);
+    let to = trajectory.partition_point(|t| t.t <= report.ended + 1e-9);
+    let name = format!("episode{:05}-task{:02}.png", f.episode, f.index);
+    let place = match &scenario.source {
+        crate::scenario::Source::Files { map, .. } => map
+            .file_name()
+            .map_or_else(|| map.display().to_string(), |n| n.to_string_lossy().into()),
+        crate::scenario::Source::Generated { seed } => format!("office {seed}"),
+    };
+    let title = format!(
+        "{} — {} after {:.1} s ({place}, seed {})",
+        f.task, f.reason, f.seconds, f.seed
+    );
+    crate::pictures::save_failure_picture(
+        &scenario.grid,
+        &trajectory[from..to.max(from)],
+        report.goal,
+        &title,
+        &dir.join(&name),
+    )?;
+    Ok(name)
+}
+
 #[allow(clippy::too_many_arguments)]
 fn episode<F>(
     office: &Office,
@@ -297,6 +337,8 @@ where
         boxes_nearby: Vec::new(),
         plan: None,
         reproduce: None,
+        picture: None,
+        picture_error: None,
     };
     // Plans are recorded for tasks that started (rejected ones have none), in report order.
     let mut plans = result.plans.iter();
@@ -352,6 +394,12 @@ where
                     .copied()
                     .filter(|b| b.distance(r.end_pose.position()) <= NEARBY)
                     .collect();
+                if let Some(dir) = &opts.pictures {
+                    match failure_picture(scenario, &result.trajectory, r, &f, dir) {
+                        Ok(name) => f.picture = Some(name),
+                        Err(e) => f.picture_error = Some(e.to_string()),
+                    }
+                }
                 out.failures.push(f);
             }
         }
@@ -383,13 +431,13 @@ where
 /// is the episode's); `progress` gets the number of tasks finished so far, from any thread.
 pub fn stress<O, F>(
     office_seeds: &[u64],
-    make_office: O,
+    mut make_office: O,
     opts: &StressOptions,
     make_policy: F,
     progress: impl Fn(usize) + Sync,
 ) -> Result<StressReport, StressError>
 where
-    O: Fn(u64) -> Result<Scenario, ScenarioError>,
+    O: FnMut(u64) -> Result<Scenario, ScenarioError>,
     F: Fn(&Scenario, u64) -> Result<Box<dyn ExpansionPolicy>, PolicyError> + Sync,
 {
     if office_seeds.is_empty() {

@@ -29,7 +29,7 @@ struct Setup {
 fn setup() -> Setup {
     let office = generate_office(&OfficeParams::default()).unwrap();
     let map = office.grid;
-    let field = DistanceField::from_grid(&map, Obstacles::Occupied);
+    let field = DistanceField::from_grid(&map, Obstacles::OccupiedOrUnknown);
     let g = office.goals[0].position();
     let start = Pose2::new(g.x, g.y, 0.3);
     let sim = SimConfig::default();

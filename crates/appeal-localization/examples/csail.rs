@@ -82,7 +82,7 @@ fn main() {
         ),
     ] {
         let map = map_of(&map_scans);
-        let field = DistanceField::from_grid(&map, Obstacles::Occupied);
+        let field = DistanceField::from_grid(&map, Obstacles::OccupiedOrUnknown);
         let truth: Vec<Pose2> = run_scans.iter().map(|l| l.robot_pose).collect();
         let odometry = noisy_odometry(&truth, &OdometryNoise::default(), 1);
         let mut params = McLParams::default();

@@ -31,7 +31,7 @@ fn main() {
     };
     let office = generate_office(&OfficeParams::default()).unwrap();
     let map = office.grid;
-    let field = DistanceField::from_grid(&map, Obstacles::Occupied);
+    let field = DistanceField::from_grid(&map, Obstacles::OccupiedOrUnknown);
     let mut c = BehaviourConfig::default();
     c.dwa = c.dwa.limited_to(sim.robot.v_max, sim.robot.omega_max());
     let ctx = BehaviourContext::new(&map, c).unwrap();

@@ -35,7 +35,7 @@ pub enum LocalizationError {
     #[error(
         "the distance field is {field_width}x{field_height} cells at {field_resolution} m but the map is \
          {map_width}x{map_height} at {map_resolution} m; compute the field from this map \
-         (DistanceField::from_grid(&map, Obstacles::Occupied))"
+         (DistanceField::from_grid(&map, Obstacles::OccupiedOrUnknown))"
     )]
     FieldMismatch {
         field_width: usize,

@@ -45,8 +45,12 @@ pub struct LikelihoodField {
 }
 
 impl LikelihoodField {
-    /// The tables for `map` and its distance field (`Obstacles::Occupied` is right: end points in
-    /// unknown space then score by their distance to the nearest wall).
+    /// The tables for `map` and its distance field, which should measure the distance to the
+    /// nearest *non-free* cell (`Obstacles::OccupiedOrUnknown`): the surfaces a beam ends on are
+    /// the free space's boundary, occupied or not. Many real maps draw walls partly or wholly in
+    /// the unknown grey (the Willow Garage map's free space is bounded by 87 % unknown cells, ipa
+    /// office's by 82 %); a field of occupied cells alone would tell the filter that a beam
+    /// ending on such a wall hit nothing, and it drifts off along the corridor.
     pub fn new(
         map: &OccupancyGrid,
         field: &DistanceField,
@@ -72,18 +76,17 @@ impl LikelihoodField {
             .map(|o| u8::from(o == Occupancy::Free))
             .collect();
         // Inside obstacles: the distance to the nearest free cell, so that an end point deep in a
-        // thick wall scores by its depth (see `make_table`).
-        let occupied: Vec<bool> = map.occupancy().map(|o| o == Occupancy::Occupied).collect();
+        // thick wall or in unknown space scores by its depth (see `make_table`).
         let inside = DistanceField::new(*g, |i| free[i] == 1);
         let surface: Vec<f32> = field
             .as_slice()
             .iter()
             .zip(inside.as_slice())
-            .zip(&occupied)
-            .map(|((&out, &ins), &occ)| {
+            .zip(&free)
+            .map(|((&out, &ins), &f)| {
                 // Distances are between cell centres; a surface lies half a cell from the centre
                 // of the cells on both its sides.
-                let d = if occ { ins } else { out };
+                let d = if f == 1 { out } else { ins };
                 (d - 0.5).max(0.0)
             })
             .collect();
@@ -298,7 +301,7 @@ mod tests {
     #[test]
     fn likelihood_is_highest_on_walls_and_falls_with_distance() {
         let g = room();
-        let f = DistanceField::from_grid(&g, Obstacles::Occupied);
+        let f = DistanceField::from_grid(&g, Obstacles::OccupiedOrUnknown);
         let lf = LikelihoodField::new(&g, &f, &SensorParams::default()).unwrap();
         let at = |x: f64, y: f64| {
             let p = lf.to_grid_cells(Pose2::new(x, y, 0.0));
@@ -315,7 +318,7 @@ mod tests {
     #[test]
     fn cast_finds_the_wall() {
         let g = room();
-        let f = DistanceField::from_grid(&g, Obstacles::Occupied);
+        let f = DistanceField::from_grid(&g, Obstacles::OccupiedOrUnknown);
         let lf = LikelihoodField::new(&g, &f, &SensorParams::default()).unwrap();
         // From the middle (x = 2 m into the room) towards +x: the wall cell starts at 3.9 m.
         let t = lf.cast(20.0, 10.0, 1.0, 0.0, 100.0) * 0.1;
@@ -326,7 +329,7 @@ mod tests {
     fn a_field_of_another_map_is_refused() {
         let g = room();
         let other = OccupancyGrid::filled(10, 10, 0.1, Pose2::IDENTITY, Occupancy::Free);
-        let f = DistanceField::from_grid(&other, Obstacles::Occupied);
+        let f = DistanceField::from_grid(&other, Obstacles::OccupiedOrUnknown);
         assert!(matches!(
             LikelihoodField::new(&g, &f, &SensorParams::default()),
             Err(LocalizationError::FieldMismatch { .. })

@@ -90,8 +90,7 @@ impl MonteCarloLocalizer {
     /// it by `params.start`.
     ///
     /// `field` is the distance transform of `map`; `DistanceField::from_grid(&map,
-    /// Obstacles::Occupied)` is the right one (beam end points in unknown space then score by the
-    /// distance to the nearest wall).
+    /// Obstacles::OccupiedOrUnknown)` is the right one (see [`LikelihoodField::new`]).
     pub fn tracking(
         map: &OccupancyGrid,
         field: &DistanceField,

@@ -58,7 +58,7 @@ fn the_map_from_corrected_poses_explains_the_scans() {
     eprintln!("CSAIL map: {}x{} cells, {c:?}", map.width(), map.height());
     assert!(map.width() > 700 && map.height() > 1200 && c.occupied > 10_000 && c.free > 100_000);
     // Nearly every beam end point within 20 m lies on or next to an occupied cell.
-    let field = DistanceField::from_grid(&map, Obstacles::Occupied);
+    let field = DistanceField::from_grid(&map, Obstacles::OccupiedOrUnknown);
     let (mut near, mut all) = (0, 0);
     for l in log.robot_lasers().step_by(7) {
         let s = l.scan();
@@ -90,7 +90,7 @@ fn the_map_from_corrected_poses_explains_the_scans() {
 fn localize_on_odd_scans(log: &CarmenLog, seed: u64) -> ([f64; 2], [f64; 2], usize) {
     let lasers: Vec<&RobotLaser> = log.robot_lasers().collect();
     let map = map_of(lasers.iter().step_by(2).copied());
-    let field = DistanceField::from_grid(&map, Obstacles::Occupied);
+    let field = DistanceField::from_grid(&map, Obstacles::OccupiedOrUnknown);
     let odd: Vec<&RobotLaser> = lasers.iter().skip(1).step_by(2).copied().collect();
     let truth: Vec<Pose2> = odd.iter().map(|l| l.robot_pose).collect();
     let odometry = noisy_odometry(&truth, &OdometryNoise::default(), seed);

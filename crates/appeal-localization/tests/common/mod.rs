@@ -30,7 +30,7 @@ pub fn office(seed: u64, sim: &SimConfig) -> Office {
     })
     .unwrap();
     let map = office.grid;
-    let field = DistanceField::from_grid(&map, Obstacles::Occupied);
+    let field = DistanceField::from_grid(&map, Obstacles::OccupiedOrUnknown);
     let mut c = BehaviourConfig::default();
     c.dwa = c.dwa.limited_to(sim.robot.v_max, sim.robot.omega_max());
     let ctx = BehaviourContext::new(&map, c).unwrap();
