@@ -319,6 +319,19 @@ pub enum MapError {
         radius: f64,
     },
 
+    /// A goal closer to the map's edge than the robot's radius: the map ends there, and beyond it
+    /// the robot would be off the map.
+    #[error(
+        "goal {name:?}: ({x}, {y}) is {edge:.3} m from the map's edge, less than the robot radius {radius} m; the goal is too close to the map's edge (nothing is known beyond it): move it inward"
+    )]
+    GoalNearEdge {
+        name: String,
+        x: f64,
+        y: f64,
+        edge: f64,
+        radius: f64,
+    },
+
     /// A goal that the robot cannot reach from the others.
     #[error(
         "goal {name:?}: ({x}, {y}) cannot be reached from goal {from:?} by a robot of radius {radius} m (no 8-connected path through cells with enough clearance)"

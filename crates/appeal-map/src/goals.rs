@@ -11,8 +11,9 @@
 //! Unknown keys are errors (a typo like `nmae` would otherwise lose the goal's name). A goal file
 //! that parses can still be wrong for its map, and a robot that drives off to an unreachable goal
 //! fails late and confusingly, so [`validate_goals`] checks each goal against the map once, up front:
-//! on the map, in free space, at least the robot's radius from every obstacle, unique names, and
-//! all goals in one connected region of the cells the robot's centre may occupy.
+//! on the map, in free space, at least the robot's radius from every obstacle and from the map's
+//! edge, unique names, and all goals in one connected region of the cells the robot's centre may
+//! occupy. [`spread_goals`] writes goals that pass these checks, spread evenly over a map.
 
 use std::collections::VecDeque;
 use std::path::Path;
@@ -21,7 +22,7 @@ use appeal_core::Vec2;
 use serde::{Deserialize, Serialize};
 
 use crate::distance::{DistanceField, Obstacles};
-use crate::{Cell, MapError, Occupancy, OccupancyGrid};
+use crate::{Cell, GridGeometry, MapError, Occupancy, OccupancyGrid};
 
 /// A named navigation goal, in metres in the map frame.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -102,8 +103,8 @@ pub fn save_goals(path: &Path, goals: &[Goal], overwrite: bool) -> Result<(), Ma
 /// distance transform (usually `DistanceField::from_grid(grid, Obstacles::OccupiedOrUnknown)`).
 ///
 /// Each goal must have a non-empty unique name and a finite position on the map, on a free cell
-/// whose clearance (distance between cell centres to the nearest obstacle cell) is at least the
-/// radius. Then every goal must be reachable from the first one through 8-connected cells with that
+/// whose [`clearance`] (distance between cell centres to the nearest obstacle cell, the map's edge
+/// counting as obstacles) is at least the radius. Then every goal must be reachable from the first one through 8-connected cells with that
 /// clearance. The first failure is returned, naming the goal.
 pub fn validate_goals(
     grid: &OccupancyGrid,
@@ -125,7 +126,7 @@ pub fn validate_goals(
             map_height: g.height,
         });
     }
-    let passable = |c: Cell| grid.get(c) == Occupancy::Free && field.metres(c) >= robot_radius;
+    let passable = |c: Cell| grid.get(c) == Occupancy::Free && clearance(field, c) >= robot_radius;
     let cells = (0..goals.len())
         .map(|i| check_goal(grid, field, robot_radius, goals, i))
         .collect::<Result<Vec<Cell>, MapError>>()?;
@@ -208,6 +209,16 @@ fn check_goal(
             found,
         });
     }
+    let edge = edge_distance(field.geometry(), cell);
+    if edge < radius && edge <= field.metres(cell) {
+        return Err(MapError::GoalNearEdge {
+            name: name(),
+            x: goal.x,
+            y: goal.y,
+            edge,
+            radius,
+        });
+    }
     let clearance = field.metres(cell);
     if clearance < radius {
         return Err(MapError::GoalTooClose {
@@ -219,6 +230,27 @@ fn check_goal(
         });
     }
     Ok(cell)
+}
+
+/// Metres from cell `c`'s centre to the nearest obstacle, where the map's edge counts as a row of
+/// obstacle cells just outside the grid: the smaller of the distance field's value and
+/// [`edge_distance`].
+///
+/// The map says nothing about what lies beyond its edge, and the simulator refuses a robot that
+/// reaches past it ("leaves the map"); a distance field alone (which only sees the grid's own cells) would call a free cell
+/// on the edge of a map without walls wide open.
+pub fn clearance(field: &DistanceField, c: Cell) -> f64 {
+    field.metres(c).min(edge_distance(field.geometry(), c))
+}
+
+/// Metres from cell `c`'s centre to the centre of the nearest cell just outside the grid
+/// (one cell for the cells on the border).
+pub fn edge_distance(geo: &GridGeometry, c: Cell) -> f64 {
+    let cells = (c.x + 1)
+        .min(c.y + 1)
+        .min(geo.width.saturating_sub(c.x))
+        .min(geo.height.saturating_sub(c.y));
+    cells as f64 * geo.resolution
 }
 
 /// The cells reachable from `start` through 8-connected `passable` cells (row-major flags).
@@ -312,6 +344,50 @@ mod tests {
             "{e}"
         );
         assert!(e.to_string().starts_with("goal \"wall\""), "{e}");
+    }
+
+    #[test]
+    fn the_map_edge_is_a_wall() {
+        // No walls at all: the distance field is infinite everywhere, yet a goal 0.02 m from the
+        // edge leaves no room for the robot (the simulator refuses such a start pose).
+        let m = parse_ascii_map(
+            "resolution 0.1\n..........\n..........\n..........\n",
+            "open",
+        )
+        .unwrap();
+        let goal = |name: &str, x, y| Goal {
+            name: name.into(),
+            x,
+            y,
+        };
+        let e = validate_goals_for_radius(&m.grid, 0.15, &[goal("edge", 0.02, 0.15)]).unwrap_err();
+        assert!(matches!(e, MapError::GoalNearEdge { .. }), "{e:?}");
+        assert!(e.to_string().contains("too close to the map's edge"), "{e}");
+        // The middle row is two cells from both long edges.
+        validate_goals_for_radius(&m.grid, 0.15, &[goal("mid", 0.25, 0.15)]).unwrap();
+
+        // Two rooms joined by a three-row gap under a wall, along the map's bottom edge. The
+        // distance field alone gives the gap 0.3 m (three cells at its bottom row); with the edge
+        // as a wall the gap is 0.2 m wide at its best (its middle row).
+        let gap = "
+            resolution 0.1
+            .......#.......
+            .......#.......
+            .......#.......
+            ..A....#....B..
+            .......#.......
+            .......#.......
+            ...............
+            ...............
+            ...............
+        ";
+        let m = parse_ascii_map(gap, "gap at the edge").unwrap();
+        let gs: Vec<Goal> = ["A", "B"].map(|n| m.point(n).unwrap().clone()).into();
+        validate_goals_for_radius(&m.grid, 0.2, &gs).unwrap();
+        assert!(matches!(
+            validate_goals_for_radius(&m.grid, 0.25, &gs),
+            Err(MapError::GoalUnreachable { .. })
+        ));
     }
 
     #[test]
