@@ -344,6 +344,67 @@ pub enum MapError {
         radius: f64,
     },
 
+    /// Goal generation asked for no goals.
+    #[error("goal generation: the count is 0; ask for at least one goal (`--count N`)")]
+    SpreadCount,
+
+    /// A goal-generation distance that is negative or not a number.
+    #[error("goal generation: {field} is {value} m; it must be a finite number of metres ≥ 0")]
+    SpreadParam { field: &'static str, value: f64 },
+
+    /// No free cell has room for the robot.
+    #[error(
+        "goal generation: no free cell has the robot radius {radius} m of clearance (to occupied and unknown cells and the map's edge); the widest place on the map is {widest:.3} m, so the robot fits nowhere — check the map (its thresholds, its free space) or the radius"
+    )]
+    SpreadNoRoom { radius: f64, widest: f64 },
+
+    /// No cell of the robot's region has the asked-for clearance.
+    #[error(
+        "goal generation: no free cell has {clearance} m clearance in the largest region the robot can roam ({region_m2:.1} m²); the widest place there is {widest:.3} m — pass a smaller clearance (`--clearance {}` or less)",
+        floor_cm(*widest)
+    )]
+    SpreadNoCandidate {
+        clearance: f64,
+        widest: f64,
+        region_m2: f64,
+    },
+
+    /// Fewer cells with the asked-for clearance than goals asked for.
+    #[error(
+        "goal generation: {count} goals asked for, but only {available} cells have {clearance} m clearance in the largest region the robot can roam; ask for at most {available} goals or pass a smaller clearance"
+    )]
+    SpreadTooFew {
+        count: usize,
+        available: usize,
+        clearance: f64,
+    },
+
+    /// A map-variant parameter out of its range.
+    #[error("map variant, {operation}: {field} is {value}; it must be {expected}")]
+    VariantParam {
+        operation: &'static str,
+        field: &'static str,
+        value: f64,
+        expected: &'static str,
+    },
+
+    /// A map variant that would have more cells than a map may have.
+    #[error(
+        "map variant, {operation}: the new grid would be {width:.0}x{height:.0} cells, more than the limit of {limit}; ask for a coarser resolution"
+    )]
+    VariantTooLarge {
+        operation: &'static str,
+        width: f64,
+        height: f64,
+        limit: u64,
+    },
+
+    /// Spikes asked for on a map with no open space to start one from.
+    #[error(
+        "map variant, spikes: no free cell is {clearance} m from occupied and unknown cells and the map's edge, so no spike has a place to start; ask for 0 spikes or use a map with open space"
+    )]
+    SpikeNoStart { clearance: f64 },
+
     /// A robot radius that is negative or not a number.
     #[error("the robot radius {radius} m must be a finite number ≥ 0")]
     GoalRadius { radius: f64 },
@@ -358,6 +419,11 @@ pub enum MapError {
         map_width: usize,
         map_height: usize,
     },
+}
+
+/// Metres rounded down to the centimetre: a clearance the user can pass and still be satisfied.
+fn floor_cm(m: f64) -> f64 {
+    (m * 100.0).floor() / 100.0
 }
 
 /// " (line L, column C)" where known.

@@ -24,6 +24,10 @@ use serde::{Deserialize, Serialize};
 use crate::distance::{DistanceField, Obstacles};
 use crate::{Cell, GridGeometry, MapError, Occupancy, OccupancyGrid};
 
+mod spread;
+
+pub use spread::{DEFAULT_SPREAD_CLEARANCE, GoalSpread, SpreadGoals, spread_goals};
+
 /// A named navigation goal, in metres in the map frame.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -254,21 +258,43 @@ pub fn edge_distance(geo: &GridGeometry, c: Cell) -> f64 {
 }
 
 /// The cells reachable from `start` through 8-connected `passable` cells (row-major flags).
-fn flood_fill(grid: &OccupancyGrid, start: Cell, passable: impl Fn(Cell) -> bool) -> Vec<bool> {
+pub(crate) fn flood_fill(
+    grid: &OccupancyGrid,
+    start: Cell,
+    passable: impl Fn(Cell) -> bool,
+) -> Vec<bool> {
+    let mut seen = vec![false; grid.geometry().len()];
+    flood_fill_into(grid, start, &passable, &mut seen);
+    seen
+}
+
+/// [`flood_fill`] into flags the caller owns, so that labelling every region of a map costs one
+/// buffer, not one per region. Cells already flagged are walls to this fill. Returns how many
+/// cells it flagged, `start` included (0 when `start` was flagged already).
+fn flood_fill_into(
+    grid: &OccupancyGrid,
+    start: Cell,
+    passable: &impl Fn(Cell) -> bool,
+    seen: &mut [bool],
+) -> usize {
     let geo = grid.geometry();
-    let mut seen = vec![false; geo.len()];
+    if seen[geo.index(start)] {
+        return 0;
+    }
     let mut queue = VecDeque::from([start]);
     seen[geo.index(start)] = true;
+    let mut count = 1;
     while let Some(c) = queue.pop_front() {
         for (n, _) in geo.neighbours8(c) {
             let i = geo.index(n);
             if !seen[i] && passable(n) {
                 seen[i] = true;
+                count += 1;
                 queue.push_back(n);
             }
         }
     }
-    seen
+    count
 }
 
 #[cfg(test)]

@@ -9,8 +9,10 @@
 //! - [`axes`], [`clearance`], [`segmentation`]: main axes, main-axis clearance and the narrow passage /
 //!   passage / free passage segmentation of Figure 3.
 //! - [`mapserver`]: ROS map_server files (YAML + PGM/PNG), read exactly as map_server reads them.
-//! - [`ascii`]: a text format for map fixtures; [`goals`]: goals files and their validation.
+//! - [`ascii`]: a text format for map fixtures; [`goals`]: goals files, their validation, and goals
+//!   spread over a map ([`spread_goals`]).
 //! - [`generate`]: a procedural office floor with goals, the bundled default map.
+//! - [`variant`]: rotated, resampled, grey-walled and spiky variants of a map, for robustness tests.
 
 pub mod ascii;
 pub mod axes;
@@ -24,6 +26,7 @@ mod image_io;
 pub mod mapserver;
 mod pgm;
 pub mod segmentation;
+pub mod variant;
 
 pub use ascii::{AsciiMap, parse_ascii_map, write_ascii_map};
 pub use axes::{AxesParams, MainAxes, main_axes};
@@ -31,7 +34,8 @@ pub use clearance::MainAxisClearance;
 pub use error::MapError;
 pub use generate::{Office, OfficeParams, OfficeParamsError, generate_office};
 pub use goals::{
-    Goal, load_goals, parse_goals, save_goals, validate_goals, validate_goals_for_radius,
+    Goal, GoalSpread, SpreadGoals, load_goals, parse_goals, save_goals, spread_goals,
+    validate_goals, validate_goals_for_radius,
 };
 pub use grid::{Cell, CellCounts, FREE, GridGeometry, OCCUPIED, Occupancy, OccupancyGrid, UNKNOWN};
 pub use mapserver::{
