@@ -1,7 +1,7 @@
 //! `appeal map …`: look at a map_server map — its numbers (`info`) and its pictures (`render`).
 //!
 //! A subcommand group: each variant of [`MapCommand`] is one verb with its own arguments, so new
-//! verbs (`generate`, `build`) are one variant and one match arm each.
+//! verbs (`generate`, `build`, `goals`, `variant`) are one variant and one match arm each.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -37,6 +37,12 @@ pub enum MapCommand {
     /// Build an occupancy map from a CARMEN robot log with known (corrected) poses and write it
     /// as a map_server map (OUT.yaml + OUT.pgm).
     Build(super::map_build::BuildArgs),
+    /// Spread goals over a map (largest region the robot can roam, farthest apart) and write a
+    /// goals file.
+    Goals(super::map_goals::GoalsArgs),
+    /// Write a variant of a map: rotated, resampled, grey walls, laser-ray spikes (OUT.yaml +
+    /// OUT.pgm).
+    Variant(super::map_variant::VariantArgs),
 }
 
 /// Segmentation thresholds, shared by `info` and `render`.
@@ -133,6 +139,8 @@ pub fn run(args: MapArgs) -> anyhow::Result<()> {
         MapCommand::Render(a) => render(a),
         MapCommand::Generate(a) => super::map_generate::run(a),
         MapCommand::Build(a) => super::map_build::run(a),
+        MapCommand::Goals(a) => super::map_goals::run(a),
+        MapCommand::Variant(a) => super::map_variant::run(a),
     }
 }
 

@@ -10,6 +10,8 @@ mod learn;
 mod map;
 mod map_build;
 mod map_generate;
+mod map_goals;
+mod map_variant;
 mod model;
 mod plan;
 mod policy;
@@ -45,7 +47,8 @@ pub enum Command {
     Learn(learn::LearnArgs),
     /// Show or evaluate a saved model tree.
     Model(model::ModelArgs),
-    /// Look at a map: sizes, main axes, passage segmentation (info), pictures (render).
+    /// Look at a map: sizes, main axes, passage segmentation (info), pictures (render); make one
+    /// (generate, build), goals for one (goals) and variants of one (variant).
     Map(map::MapArgs),
     /// Plan an optimal path with the MDP planner (MDPgoto's policy), or check the planner
     /// against MovingAI grid benchmarks.

@@ -1,0 +1,98 @@
+//! `appeal map goals`: goals spread evenly over a map that came without a goals file.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::bail;
+use appeal_agent::AgentConfig;
+use appeal_map::goals::DEFAULT_SPREAD_CLEARANCE;
+use appeal_map::{GoalSpread, load_map, save_goals, spread_goals, validate_goals_for_radius};
+
+/// Spread N goals over a map: in the largest region the robot can roam, each with room around it,
+/// as far from each other as they can be (farthest-point spread from a seeded first goal). Writes
+/// a goals file (g0, g1, …) that `run`, `serve` and the experiments read.
+#[derive(Debug, clap::Args)]
+pub struct GoalsArgs {
+    /// The map's YAML file.
+    pub map: PathBuf,
+    /// How many goals.
+    #[arg(long, value_name = "N", allow_negative_numbers = true)]
+    pub count: usize,
+    /// Least distance of a goal to walls, unknown space and the map's edge, metres.
+    #[arg(long, default_value_t = DEFAULT_SPREAD_CLEARANCE, value_name = "M", allow_negative_numbers = true)]
+    pub clearance: f64,
+    /// The robot's radius, metres (default: the execution layer's, costmap.robot_radius).
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
+    pub robot_radius: Option<f64>,
+    /// Seed of the first goal's draw; the same map, flags and seed give the same file.
+    #[arg(long, default_value_t = 1, value_name = "S")]
+    pub seed: u64,
+    /// The goals file to write.
+    #[arg(short, long, value_name = "GOALS.yaml")]
+    pub output: PathBuf,
+    /// Overwrite the output file if it exists.
+    #[arg(long)]
+    pub force: bool,
+}
+
+pub fn run(args: GoalsArgs) -> anyhow::Result<()> {
+    if args.count == 0 {
+        bail!("--count 0: ask for at least one goal");
+    }
+    if !(args.clearance.is_finite() && args.clearance >= 0.0) {
+        bail!(
+            "--clearance is {}: it must be a number of metres ≥ 0 (default {DEFAULT_SPREAD_CLEARANCE})",
+            args.clearance
+        );
+    }
+    let robot_radius = args
+        .robot_radius
+        .unwrap_or_else(|| AgentConfig::default().costmap.robot_radius);
+    if !(robot_radius.is_finite() && robot_radius >= 0.0) {
+        bail!("--robot-radius is {robot_radius}: it must be a number of metres ≥ 0");
+    }
+    if args.output.exists() && !args.force {
+        bail!(
+            "{} exists; pass --force to overwrite it",
+            args.output.display()
+        );
+    }
+    let map = load_map(&args.map)?;
+    let started = Instant::now();
+    let spread = GoalSpread {
+        count: args.count,
+        clearance: args.clearance,
+        robot_radius,
+        seed: args.seed,
+    };
+    let out = spread_goals(&map.grid, &spread)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", args.map.display()))?;
+    let elapsed = started.elapsed();
+    // The check every goals file goes through, on what is about to be written.
+    validate_goals_for_radius(&map.grid, robot_radius, &out.goals)?;
+    save_goals(&args.output, &out.goals, args.force)?;
+    let spacing = match out.min_distance {
+        Some(d) => format!("{d:.2} m apart at least"),
+        None => "one goal".to_owned(),
+    };
+    println!(
+        "wrote {}: {} goals (g0–g{}), {spacing}; clearance ≥ {} m, robot radius {} m, seed {}\n  \
+         region {:.1} m² ({} cells), {} candidate cells{}; spread in {:.1} ms",
+        args.output.display(),
+        out.goals.len(),
+        out.goals.len() - 1,
+        args.clearance.max(robot_radius),
+        robot_radius,
+        args.seed,
+        out.region_area_m2,
+        out.region_cells,
+        out.candidates,
+        if out.stride > 1 {
+            format!(" (best of each {0}×{0} block)", out.stride)
+        } else {
+            String::new()
+        },
+        elapsed.as_secs_f64() * 1e3,
+    );
+    Ok(())
+}
