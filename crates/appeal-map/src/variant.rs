@@ -194,7 +194,9 @@ pub fn spikes(grid: &OccupancyGrid, n: usize, seed: u64) -> Result<OccupancyGrid
         });
     }
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let max_cells = SPIKE_MAX_LENGTH_M / geo.resolution;
+    // Capped: a (pathologically) tiny resolution must not make the length range infinite; the
+    // map's edge ends every ray long before.
+    let max_cells = (SPIKE_MAX_LENGTH_M / geo.resolution).min(1e9);
     for _ in 0..n {
         let start = geo.cell(starts[rng.random_range(0..starts.len() as u64) as usize]);
         let heading = rng.random_range(0.0..std::f64::consts::TAU);
