@@ -21,7 +21,8 @@ pub struct GoalsArgs {
     /// Least distance of a goal to walls, unknown space and the map's edge, metres.
     #[arg(long, default_value_t = DEFAULT_SPREAD_CLEARANCE, value_name = "M", allow_negative_numbers = true)]
     pub clearance: f64,
-    /// The robot's radius, metres (default: the execution layer's, costmap.robot_radius).
+    /// The robot's radius, metres (default: the clearance the execution layer plans with on this
+    /// map, so that every goal is one `appeal run` can reach).
     #[arg(long, value_name = "M", allow_negative_numbers = true)]
     pub robot_radius: Option<f64>,
     /// Seed of the first goal's draw; the same map, flags and seed give the same file.
@@ -45,11 +46,8 @@ pub fn run(args: GoalsArgs) -> anyhow::Result<()> {
             args.clearance
         );
     }
-    let robot_radius = args
-        .robot_radius
-        .unwrap_or_else(|| AgentConfig::default().costmap.robot_radius);
-    if !(robot_radius.is_finite() && robot_radius >= 0.0) {
-        bail!("--robot-radius is {robot_radius}: it must be a number of metres ≥ 0");
+    if let Some(r) = args.robot_radius.filter(|r| !(r.is_finite() && *r >= 0.0)) {
+        bail!("--robot-radius is {r}: it must be a number of metres ≥ 0");
     }
     if args.output.exists() && !args.force {
         bail!(
@@ -58,6 +56,9 @@ pub fn run(args: GoalsArgs) -> anyhow::Result<()> {
         );
     }
     let map = load_map(&args.map)?;
+    let robot_radius = args
+        .robot_radius
+        .unwrap_or_else(|| AgentConfig::default().planning_radius(map.grid.resolution()));
     let started = Instant::now();
     let spread = GoalSpread {
         count: args.count,

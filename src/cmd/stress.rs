@@ -15,7 +15,8 @@ use std::time::Instant;
 /// Each episode is one seeded robot driving a random walk over the goals, through the full
 /// execution layer with alternative expansions. Without MAP the episodes are spread over generated
 /// offices (office seeds N, N+1, … from --office-seed); with MAP and --goals they all drive that
-/// building. Pass a WORLD.toml with boxes and people (e.g. experiments/worlds/busy.toml) to make
+/// building (without --goals, --goal-count goals spread over it as `appeal map goals` spreads
+/// them, written to OUT/goals.yaml). Pass a WORLD.toml with boxes and people (e.g. experiments/worlds/busy.toml) to make
 /// the world differ from the map. Prints the tasks that failed unrecoverably, by reason, with a
 /// command that reproduces each; the paper reports fewer than 1 in 1000. Writes OUT/stress.json,
 /// OUT/failures.txt (the HTN plan of every failed task) and OUT/failures/*.png (its trajectory).
@@ -32,6 +33,9 @@ pub struct StressArgs {
     /// Navigation tasks per episode (one seeded robot each).
     #[arg(long, default_value_t = 10)]
     pub tasks_per_episode: usize,
+    /// With MAP and no --goals: how many goals to spread over the building.
+    #[arg(long, default_value_t = 20, value_name = "N")]
+    pub goal_count: usize,
     /// Expansion policy: default, random, coded, proj or proj:K.
     #[arg(long, default_value = "random")]
     pub policy: PolicySpec,
@@ -91,14 +95,21 @@ impl StressArgs {
     }
 }
 
-pub fn run(args: StressArgs) -> anyhow::Result<()> {
+pub fn run(mut args: StressArgs) -> anyhow::Result<()> {
     if args.tasks == 0 || args.tasks_per_episode == 0 {
         bail!("--tasks and --tasks-per-episode must be at least 1");
     }
     if args.offices == 0 {
         bail!("--offices must be at least 1");
     }
+    let spread = args.scenario.map.is_some() && args.scenario.goals.is_none();
+    if spread {
+        prepare_out_dir(&args.out, &["goals.yaml"], args.force)?;
+    }
     prepare_out_dir(&args.out, &FILES, args.force)?;
+    if spread {
+        args.scenario.goals = Some(spread_goals(&args)?);
+    }
     // A map of the user's own: every episode drives it (loaded once, checked before any robot
     // moves); otherwise the generated offices.
     let map = match args.scenario.map {
@@ -195,6 +206,32 @@ fn place(site: Option<&Path>, office_seed: u64) -> String {
             .map_or_else(|| map.display().to_string(), |n| n.to_string_lossy().into()),
         None => format!("office {office_seed}"),
     }
+}
+
+/// Spreads `--goal-count` goals over MAP for the robot the run drives (its planning radius) and
+/// writes them to OUT/goals.yaml, so the reproducing commands can name them.
+fn spread_goals(args: &StressArgs) -> anyhow::Result<PathBuf> {
+    let map_path = args.scenario.map.as_deref().expect("called with a map");
+    let map = appeal_map::load_map(map_path)?;
+    let agent = load_agent(args.scenario.config.as_deref())?;
+    let spread = appeal_map::GoalSpread {
+        count: args.goal_count,
+        clearance: appeal_map::goals::DEFAULT_SPREAD_CLEARANCE,
+        robot_radius: agent.planning_radius(map.grid.resolution()),
+        seed: args.seed,
+    };
+    let out = appeal_map::spread_goals(&map.grid, &spread)
+        .with_context(|| format!("cannot spread goals over {}", map_path.display()))?;
+    let path = args.out.join("goals.yaml");
+    appeal_map::save_goals(&path, &out.goals, true)?;
+    println!(
+        "spread {} goals over {:.0} m² of {} → {}",
+        out.goals.len(),
+        out.region_area_m2,
+        map_path.display(),
+        path.display()
+    );
+    Ok(path)
 }
 
 fn failures_text(report: &StressReport, site: Option<&Path>) -> String {

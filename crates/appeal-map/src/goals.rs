@@ -250,11 +250,15 @@ pub fn clearance(field: &DistanceField, c: Cell) -> f64 {
 /// Metres from cell `c`'s centre to the centre of the nearest cell just outside the grid
 /// (one cell for the cells on the border).
 pub fn edge_distance(geo: &GridGeometry, c: Cell) -> f64 {
-    let cells = (c.x + 1)
+    edge_cells(geo, c) as f64 * geo.resolution
+}
+
+/// [`edge_distance`] in cells.
+pub fn edge_cells(geo: &GridGeometry, c: Cell) -> usize {
+    (c.x + 1)
         .min(c.y + 1)
         .min(geo.width.saturating_sub(c.x))
-        .min(geo.height.saturating_sub(c.y));
-    cells as f64 * geo.resolution
+        .min(geo.height.saturating_sub(c.y))
 }
 
 /// The cells reachable from `start` through 8-connected `passable` cells (row-major flags).

@@ -96,7 +96,15 @@ impl CostMap {
             });
         }
         let mut cm = Self::empty(grid, CostModel::Clearance(params))?;
-        cm.clearance = Some(dist.as_slice().to_vec());
+        // The map's edge is a wall: beyond it nobody mapped anything, and a disc leaving the grid
+        // is in collision (as goals files are validated, `appeal_map::goals::clearance`).
+        let clearance = dist
+            .as_slice()
+            .iter()
+            .enumerate()
+            .map(|(i, &d)| d.min(appeal_map::goals::edge_cells(g, g.cell(i)) as f32))
+            .collect();
+        cm.clearance = Some(clearance);
         cm.fill_costs();
         Ok(cm)
     }
