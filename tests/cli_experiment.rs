@@ -25,22 +25,23 @@ runs = 3
 resamples = 99
 "#;
 
-/// `appeal experiment TINY --runs RUNS -o OUT` in a fresh folder: the output, the experiment
-/// file, OUT, and the folder (kept alive).
-fn tiny_with_runs(runs: &str) -> (Output, PathBuf, PathBuf, tempfile::TempDir) {
+/// `appeal experiment FILE ARGS -o OUT` with `text` as FILE, in a fresh folder: the output, the
+/// experiment file, OUT, and the folder (kept alive).
+fn experiment(text: &str, args: &[&str]) -> (Output, PathBuf, PathBuf, tempfile::TempDir) {
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("tiny.toml");
-    std::fs::write(&file, TINY).unwrap();
+    std::fs::write(&file, text).unwrap();
     let out = dir.path().join("out");
-    let o = appeal(&[
-        "experiment",
-        file.to_str().unwrap(),
-        "--runs",
-        runs,
-        "-o",
-        out.to_str().unwrap(),
-    ]);
+    let mut all = vec!["experiment", file.to_str().unwrap()];
+    all.extend(args);
+    all.extend(["-o", out.to_str().unwrap()]);
+    let o = appeal(&all);
     (o, file, out, dir)
+}
+
+/// `appeal experiment TINY --runs RUNS -o OUT`.
+fn tiny_with_runs(runs: &str) -> (Output, PathBuf, PathBuf, tempfile::TempDir) {
+    experiment(TINY, &["--runs", runs])
 }
 
 #[test]
@@ -68,4 +69,30 @@ fn zero_runs_is_refused_with_the_option_named() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("--runs"), "{err}");
     assert!(!out.exists(), "nothing is written for a refused command");
+}
+
+#[test]
+fn failed_tasks_come_first_and_withhold_the_comparison() {
+    // People who do not yield walk into the robot (a stress setting): the tasks fail. The
+    // training data come from the simulator's own world, where nobody walks.
+    let text = format!("{TINY}[collect.world]\n[world.people]\ncount = 40\navoid_robot = false\n");
+    let (o, _, out, _dir) = experiment(&text, &["--runs", "1"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let first = stdout.lines().find(|l| !l.trim().is_empty());
+    assert!(
+        first.is_some_and(|l| l.starts_with("failed tasks")),
+        "{stdout}"
+    );
+    assert!(stdout.contains("Comparison withheld: "), "{stdout}");
+    assert!(
+        !stdout.contains("significance") && !stdout.contains("pvalues.csv"),
+        "{stdout}"
+    );
+    assert!(!out.join("pvalues.csv").exists());
+    let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    assert!(
+        summary.contains("\"withheld\": \"DEFAULT failed"),
+        "{summary}"
+    );
 }

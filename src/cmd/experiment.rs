@@ -1,7 +1,7 @@
 //! `appeal experiment` and `appeal demo`: the paper's Section 5, from one command.
 
 use anyhow::Context;
-use appeal_lab::experiment::pipeline::{Progress, Stage};
+use appeal_lab::experiment::pipeline::{Progress, Stage, reasons_text};
 use appeal_lab::experiment::report::{check_output, write_report};
 use appeal_lab::experiment::{ExperimentConfig, ExperimentResult, Overrides, run_experiment};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -121,8 +121,13 @@ fn execute(
     write_report(&result, out)?;
     print_summary(&result);
     println!(
-        "report: {} (and report.html, times.csv, pvalues.csv); {:.1} s",
+        "report: {} (and report.html, times.csv, {}summary.json); {:.1} s",
         out.join("report.md").display(),
+        if result.table.is_some() {
+            "pvalues.csv, "
+        } else {
+            ""
+        },
         started.elapsed().as_secs_f64()
     );
     Ok(())
@@ -130,6 +135,21 @@ fn execute(
 
 fn print_summary(r: &ExperimentResult) {
     println!();
+    // Failures first: they qualify every figure below.
+    if r.summaries.iter().any(|s| s.failures > 0) {
+        println!("failed tasks (a failed task's time is how long it took to give up):");
+        println!("{:<10} {:>6} {:>7}  by reason", "method", "tasks", "failed");
+        for s in &r.summaries {
+            println!(
+                "{:<10} {:>6} {:>7}  {}",
+                s.method.to_string(),
+                s.tasks,
+                s.failures,
+                reasons_text(&s.failures_by_reason)
+            );
+        }
+        println!();
+    }
     if let Some(t) = &r.model.test {
         println!(
             "cost model: {}, {} rules; held-out RMSE {:.3} s, MAE {:.3} s, R² {:.3}",
@@ -151,9 +171,11 @@ fn print_summary(r: &ExperimentResult) {
         "method", "tour time, s", "task, s", "faster than first", "failed"
     );
     for s in &r.summaries {
-        let imp = s.improvement.as_ref().map_or("—".to_owned(), |i| {
-            format!("{:.1} % [{:.1}, {:.1}]", i.estimate, i.lower, i.upper)
-        });
+        let imp = match (&r.comparison.withheld, &s.improvement) {
+            (Some(_), _) => "withheld".to_owned(),
+            (None, Some(i)) => format!("{:.1} % [{:.1}, {:.1}]", i.estimate, i.lower, i.upper),
+            (None, None) => "—".to_owned(),
+        };
         println!(
             "{:<10} {:>11.1} ± {:<5.1} {:>12.2} {:>26} {:>7}",
             s.method.to_string(),
@@ -164,10 +186,23 @@ fn print_summary(r: &ExperimentResult) {
             s.failures
         );
     }
-    println!(
-        "\nsignificance (randomized paired t-test; entry: P(row not really faster than column)):"
-    );
-    print!("{}", r.table.to_markdown());
+    if r.comparison.excluded() > 0 {
+        println!(
+            "(tour and task times: all tasks, failed ones included; {})",
+            if r.comparison.withheld.is_some() {
+                "no comparison"
+            } else {
+                "faster than first: the compared tasks only"
+            }
+        );
+    }
+    println!("{}", r.comparison.describe());
+    if let Some(table) = &r.table {
+        println!(
+            "\nsignificance (randomized paired t-test; entry: P(row not really faster than column)):"
+        );
+        print!("{}", table.to_markdown());
+    }
 }
 
 pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {

@@ -210,8 +210,9 @@ fn mentions_collision(plan: &str) -> bool {
     plan.lines().any(|l| l.contains(": collision"))
 }
 
-/// The reason key and detail of a task outcome, `None` for done.
-fn reason(outcome: &TaskOutcome) -> Option<(String, Option<String>)> {
+/// The reason key and detail of a task outcome, `None` for done (the experiment report counts
+/// failures by the same keys).
+pub(crate) fn reason(outcome: &TaskOutcome) -> Option<(String, Option<String>)> {
     match outcome {
         TaskOutcome::Done => None,
         TaskOutcome::Failed(f) => Some((f.as_str().to_owned(), None)),

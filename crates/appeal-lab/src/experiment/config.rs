@@ -122,6 +122,11 @@ pub struct StatsSection {
     pub alpha: f64,
     /// Coverage of the confidence intervals.
     pub confidence: f64,
+    /// The largest share of a method's tasks that may fail for the comparison to be made at all
+    /// (default 0.05). Above it the report shows the failures and withholds the improvements and
+    /// the significance table: the times of the few tasks every method completed would not
+    /// describe the methods.
+    pub max_failure_rate: f64,
 }
 
 impl Default for ExperimentConfig {
@@ -197,6 +202,7 @@ impl Default for StatsSection {
             resamples: 9999,
             alpha: 0.05,
             confidence: 0.95,
+            max_failure_rate: 0.05,
         }
     }
 }
@@ -309,6 +315,12 @@ impl ExperimentConfig {
                 format!("must be in (0.5, 1), got {}", self.stats.confidence),
             ));
         }
+        if !(0.0..=1.0).contains(&self.stats.max_failure_rate) {
+            return Err(err(
+                "stats.max_failure_rate",
+                format!("must be in [0, 1], got {}", self.stats.max_failure_rate),
+            ));
+        }
         if self.stats.resamples == 0 {
             return Err(err("stats.resamples", "must be at least 1".into()));
         }
@@ -364,6 +376,20 @@ mod tests {
         let e = ExperimentConfig::parse("[evaluate]\nmethods = [\"fast\"]\n", Path::new("e.toml"))
             .unwrap_err();
         assert!(e.to_string().contains("fast"), "{e}");
+        for bad in ["1.5", "-0.1", "nan"] {
+            let e = ExperimentConfig::parse(
+                &format!("[stats]\nmax_failure_rate = {bad}\n"),
+                Path::new("e.toml"),
+            )
+            .unwrap_err();
+            let e = e.to_string();
+            assert!(
+                e.contains("e.toml") && e.contains("stats.max_failure_rate"),
+                "{e}"
+            );
+        }
+        let c = ExperimentConfig::parse("[stats]\nmax_failure_rate = 1\n", Path::new("e.toml"));
+        assert_eq!(c.unwrap().stats.max_failure_rate, 1.0);
         let e = ExperimentConfig::parse("colour = 1\n", Path::new("e.toml")).unwrap_err();
         assert!(e.to_string().contains("colour"), "{e}");
         let e = ExperimentConfig::parse("[collect.world.people]\ncrowd = 3\n", Path::new("e.toml"))

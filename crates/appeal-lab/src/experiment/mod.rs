@@ -3,7 +3,9 @@
 //! An experiment file ([`ExperimentConfig`], `experiments/*.toml`) names a scenario and a tour of
 //! goal points, how much training data to collect with RANDOM expansions, how to learn the cost
 //! model, and which methods (DEFAULT, CODED, PROJ(1), PROJ) to compare over how many runs.
-//! [`run_experiment`] does it all; [`report`] writes the tables, pictures and the report.
+//! [`run_experiment`] does it all; [`report`] writes the tables, pictures and the report. Methods
+//! are compared only on the tasks every method completed, and not at all when one fails more
+//! than `stats.max_failure_rate` of its tasks (see [`pipeline`]).
 
 pub mod config;
 pub mod pipeline;
@@ -11,5 +13,6 @@ pub mod report;
 
 pub use config::{ExperimentConfig, ExperimentConfigError};
 pub use pipeline::{
-    ExperimentError, ExperimentResult, Overrides, Progress, Silent, Stage, run_experiment,
+    Comparison, ExperimentError, ExperimentResult, Overrides, Progress, Silent, Stage,
+    run_experiment,
 };

@@ -7,6 +7,13 @@
 //! `r` with the same simulator seed (common random numbers), which is what makes the comparison
 //! paired. The evaluation jobs run in parallel; their results are put back in (method, run)
 //! order, so the report is the same byte for byte whatever the number of threads.
+//!
+//! Failed tasks. A failed task's time measures how long the robot took to give up, not how fast
+//! the method drives, so the comparison (improvements, mean task times compared, Table 1) uses
+//! only the (run, task) pairs that *every* method completed. Dropping each method's failures on
+//! its own would break the pairing and favour a method that fails the hard tasks. When a method
+//! fails more than `stats.max_failure_rate` of its tasks, or fewer than 2 pairs are left, the
+//! comparison is withheld altogether ([`Comparison::withheld`]).
 
 use super::config::ExperimentConfig;
 use crate::collect::{CollectOptions, collect, dataset, derive_seed};
@@ -17,11 +24,12 @@ use crate::stats::{
     pairwise_table,
 };
 use appeal_agent::{
-    AgentConfig, ApproachRecord, CostModel, LearnedModel, PolicySpec, ProjectionMode, TaskOutcome,
+    AgentConfig, ApproachRecord, CostModel, LearnedModel, PolicySpec, ProjectionMode,
 };
 use appeal_learn::{LearnError, Metrics, ModelTree};
 use appeal_sim::{SimConfig, WorldFile};
 use rayon::prelude::*;
+use std::collections::BTreeMap;
 use std::sync::Arc;
 use thiserror::Error;
 
@@ -117,15 +125,25 @@ pub struct EvalRun {
 /// The summary of one method.
 pub struct MethodSummary {
     pub method: PolicySpec,
-    /// Per-run tour times, s.
+    /// Per-run tour times, s (failed tasks included).
     pub run_totals: Vec<f64>,
     pub mean_total: f64,
     pub sd_total: f64,
-    /// Mean task time, s.
+    /// Mean task time over all its tasks, failed ones included, s: a raw figure, not the
+    /// comparison.
     pub mean_task: f64,
-    /// Improvement over the first method (DEFAULT), %, with its interval.
+    /// Mean task time over the compared tasks (those every method completed), s; none when the
+    /// comparison is withheld.
+    pub mean_task_compared: Option<f64>,
+    /// Improvement over the first method (DEFAULT) on the compared tasks, %, with its interval;
+    /// none when the comparison is withheld.
     pub improvement: Option<Interval>,
+    /// Tasks it was given (runs × tasks of the tour).
+    pub tasks: usize,
+    /// Tasks that did not end in `done` (a task a mission never reported counts as `hung`).
     pub failures: usize,
+    /// The failed tasks by reason (the keys of `appeal stress`: `timeout`, `blocked`, …).
+    pub failures_by_reason: BTreeMap<String, usize>,
     pub recoveries: usize,
     pub approaches: usize,
 }
@@ -141,8 +159,63 @@ pub struct ExperimentResult {
     /// Evaluation runs in (method, run) order.
     pub runs: Vec<EvalRun>,
     pub summaries: Vec<MethodSummary>,
-    /// The paper's Table 1: pairwise significance probabilities over per-task times.
-    pub table: PairwiseTable,
+    /// Which tasks were compared, and whether the comparison was withheld.
+    pub comparison: Comparison,
+    /// The paper's Table 1: pairwise significance probabilities over the compared tasks' times;
+    /// none when the comparison is withheld.
+    pub table: Option<PairwiseTable>,
+}
+
+/// Which tasks the methods are compared on.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Comparison {
+    /// Tasks per method (runs × tasks of the tour).
+    pub tasks: usize,
+    /// The (run, task) pairs every method completed, in (run, task) order.
+    pub compared: Vec<(usize, usize)>,
+    /// Why there is no comparison (e.g. `PROJ failed 78 of 100 tasks (…), above …`), if so.
+    pub withheld: Option<String>,
+}
+
+impl Comparison {
+    /// Tasks left out because some method failed them.
+    pub fn excluded(&self) -> usize {
+        self.tasks - self.compared.len()
+    }
+
+    /// One sentence: how many tasks were compared, or why nothing was.
+    pub fn describe(&self) -> String {
+        match &self.withheld {
+            Some(why) => format!("Comparison withheld: {why}."),
+            None if self.excluded() == 0 => format!(
+                "Compared on all {} tasks: every method completed every task.",
+                self.tasks
+            ),
+            None => format!(
+                "Compared on {} of {} tasks: {} excluded because some method failed them.",
+                self.compared.len(),
+                self.tasks,
+                self.excluded()
+            ),
+        }
+    }
+}
+
+/// The failed tasks by reason, most frequent first: `blocked 38, timeout 30`.
+pub fn reasons_text(by_reason: &BTreeMap<String, usize>) -> String {
+    let mut v: Vec<(&String, &usize)> = by_reason.iter().collect();
+    v.sort_by(|a, b| b.1.cmp(a.1).then(a.0.cmp(b.0)));
+    v.iter()
+        .map(|(k, n)| format!("{k} {n}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// A share as a percentage without trailing zeros: 0.05 → `5 %`, 0.125 → `12.5 %`.
+pub fn percent_text(share: f64) -> String {
+    let s = format!("{:.2}", 100.0 * share);
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    format!("{s} %")
 }
 
 /// Sets up the scenario an experiment drives in.
@@ -285,7 +358,7 @@ pub fn run_experiment(
 
     // 4. Statistics.
     progress.stage(Stage::Statistics, 1);
-    let (summaries, table) = statistics(&config, &runs)?;
+    let (summaries, comparison, table) = statistics(&config, &runs, tour.len())?;
     progress.set(1);
     Ok(ExperimentResult {
         config,
@@ -295,6 +368,7 @@ pub fn run_experiment(
         model,
         runs,
         summaries,
+        comparison,
         table,
     })
 }
@@ -326,7 +400,8 @@ pub fn learn(
     })
 }
 
-/// Per-task times of a method in (run, task) order; failed tasks count with the time they took.
+/// Per-task times of a method in (run, task) order, failed tasks with the time they took to give
+/// up: the raw figures, not what the methods are compared on (see [`compare`]).
 pub fn task_times(runs: &[EvalRun], method: PolicySpec) -> Vec<f64> {
     runs.iter()
         .filter(|r| r.method == method)
@@ -334,43 +409,166 @@ pub fn task_times(runs: &[EvalRun], method: PolicySpec) -> Vec<f64> {
         .collect()
 }
 
+/// What became of each task of one method: `outcomes[run][task]` is `None` when the task was
+/// completed, else why not (the keys of `appeal stress`). A task the mission never reported (it
+/// ended first) counts as [`HUNG`](crate::stress::HUNG).
+pub fn task_outcomes(
+    runs: &[EvalRun],
+    method: PolicySpec,
+    n_runs: usize,
+    n_tasks: usize,
+) -> Vec<Vec<Option<String>>> {
+    (0..n_runs)
+        .map(|r| {
+            let reports = runs
+                .iter()
+                .find(|e| e.method == method && e.run == r)
+                .map_or(&[][..], |e| &e.result.reports[..]);
+            (0..n_tasks)
+                .map(|t| match reports.get(t) {
+                    Some(report) => crate::stress::reason(&report.outcome).map(|(why, _)| why),
+                    None => Some(crate::stress::HUNG.to_owned()),
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// A method's failed tasks by reason.
+pub fn failures_by_reason(outcomes: &[Vec<Option<String>>]) -> BTreeMap<String, usize> {
+    let mut by = BTreeMap::new();
+    for why in outcomes.iter().flatten().flatten() {
+        *by.entry(why.clone()).or_insert(0) += 1;
+    }
+    by
+}
+
+/// Decides what the methods are compared on: `methods` are (name, [`task_outcomes`]), all of the
+/// same shape. The compared tasks are the (run, task) pairs every method completed; the
+/// comparison is withheld when some method failed more than `max_failure_rate` of its tasks, or
+/// when fewer than 2 pairs are left (no paired test or interval can be made on fewer).
+pub fn compare(
+    methods: &[(String, Vec<Vec<Option<String>>>)],
+    max_failure_rate: f64,
+) -> Comparison {
+    let shape: Vec<usize> = methods
+        .first()
+        .map(|(_, o)| o.iter().map(Vec::len).collect())
+        .unwrap_or_default();
+    let tasks = shape.iter().sum();
+    let compared: Vec<(usize, usize)> = shape
+        .iter()
+        .enumerate()
+        .flat_map(|(r, &n)| (0..n).map(move |t| (r, t)))
+        .filter(|&(r, t)| {
+            methods.iter().all(|(_, o)| {
+                o.get(r)
+                    .and_then(|run| run.get(t))
+                    .is_some_and(Option::is_none)
+            })
+        })
+        .collect();
+    let over: Vec<String> = methods
+        .iter()
+        .filter_map(|(name, o)| {
+            let by = failures_by_reason(o);
+            let failed: usize = by.values().sum();
+            (tasks > 0 && failed as f64 / tasks as f64 > max_failure_rate).then(|| {
+                format!(
+                    "{name} failed {failed} of {tasks} tasks ({})",
+                    reasons_text(&by)
+                )
+            })
+        })
+        .collect();
+    let withheld = if !over.is_empty() {
+        Some(format!(
+            "{}, above the experiment's max_failure_rate {}",
+            over.join(" and "),
+            percent_text(max_failure_rate)
+        ))
+    } else if compared.len() < 2 {
+        Some(format!(
+            "only {} of {tasks} tasks were completed by every method, and a paired comparison \
+             needs at least 2",
+            compared.len()
+        ))
+    } else {
+        None
+    };
+    Comparison {
+        tasks,
+        compared,
+        withheld,
+    }
+}
+
+/// A method's task times on the compared (run, task) pairs, in their order.
+fn compared_times(runs: &[EvalRun], method: PolicySpec, pairs: &[(usize, usize)]) -> Vec<f64> {
+    pairs
+        .iter()
+        .filter_map(|&(r, t)| {
+            runs.iter()
+                .find(|e| e.method == method && e.run == r)
+                .and_then(|e| e.result.reports.get(t))
+                .map(|report| report.seconds)
+        })
+        .collect()
+}
+
+type Statistics = (Vec<MethodSummary>, Comparison, Option<PairwiseTable>);
+
 fn statistics(
     config: &ExperimentConfig,
     runs: &[EvalRun],
-) -> Result<(Vec<MethodSummary>, PairwiseTable), ExperimentError> {
+    n_tasks: usize,
+) -> Result<Statistics, ExperimentError> {
     let methods = &config.evaluate.methods;
-    let per_task: Vec<(String, Vec<f64>)> = methods
+    let outcomes: Vec<(String, Vec<Vec<Option<String>>>)> = methods
         .iter()
-        .map(|&m| (m.to_string(), task_times(runs, m)))
+        .map(|&m| {
+            let o = task_outcomes(runs, m, config.evaluate.runs, n_tasks);
+            (m.to_string(), o)
+        })
         .collect();
+    let comparison = compare(&outcomes, config.stats.max_failure_rate);
+    // Only the compared tasks' times, and only when the comparison is made at all.
+    let per_task: Option<Vec<(String, Vec<f64>)>> = comparison.withheld.is_none().then(|| {
+        methods
+            .iter()
+            .map(|&m| (m.to_string(), compared_times(runs, m, &comparison.compared)))
+            .collect()
+    });
     let stats_seed = derive_seed(config.seed, 3);
     let rc = RandomizedConfig {
         resamples: config.stats.resamples,
         seed: stats_seed,
         ..RandomizedConfig::default()
     };
-    let table = pairwise_table(&per_task, Better::Lower, &rc)?;
-    let baseline = &per_task[0].1;
+    let table = per_task
+        .as_ref()
+        .map(|t| pairwise_table(t, Better::Lower, &rc))
+        .transpose()?;
     let summaries = methods
         .iter()
         .enumerate()
         .map(|(i, &method)| {
             let mine: Vec<&EvalRun> = runs.iter().filter(|r| r.method == method).collect();
             let totals: Vec<f64> = mine.iter().map(|r| r.result.total_seconds()).collect();
-            let times = &per_task[i].1;
-            let improvement = if i == 0 || times.len() < 2 {
-                None
-            } else {
-                Some(improvement_percent(
-                    baseline,
+            let compared = per_task.as_ref().map(|t| &t[i].1);
+            let improvement = match (&per_task, compared) {
+                (Some(t), Some(times)) if i > 0 => Some(improvement_percent(
+                    &t[0].1,
                     times,
                     config.stats.confidence,
                     &Bootstrap {
                         resamples: config.stats.resamples,
                         seed: stats_seed,
                     },
-                )?)
+                )?),
+                _ => None,
             };
+            let failures_by_reason = failures_by_reason(&outcomes[i].1);
             Ok(MethodSummary {
                 method,
                 mean_total: crate::stats::mean(&totals),
@@ -379,14 +577,13 @@ fn statistics(
                 } else {
                     0.0
                 },
-                mean_task: crate::stats::mean(times),
+                mean_task: crate::stats::mean(&task_times(runs, method)),
+                mean_task_compared: compared.map(|t| crate::stats::mean(t)),
                 run_totals: totals,
                 improvement,
-                failures: mine
-                    .iter()
-                    .flat_map(|r| &r.result.reports)
-                    .filter(|t| t.outcome != TaskOutcome::Done)
-                    .count(),
+                tasks: comparison.tasks,
+                failures: failures_by_reason.values().sum(),
+                failures_by_reason,
                 recoveries: mine
                     .iter()
                     .flat_map(|r| &r.result.reports)
@@ -396,5 +593,115 @@ fn statistics(
             })
         })
         .collect::<Result<Vec<_>, StatsError>>()?;
-    Ok((summaries, table))
+    Ok((summaries, comparison, table))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A method's outcomes from rows like "..t.": `.` done, `t` timeout, `b` blocked, `c` collision.
+    fn method(name: &str, runs: &[&str]) -> (String, Vec<Vec<Option<String>>>) {
+        let outcomes = runs
+            .iter()
+            .map(|row| {
+                row.chars()
+                    .map(|c| match c {
+                        '.' => None,
+                        't' => Some("timeout".to_owned()),
+                        'b' => Some("blocked".to_owned()),
+                        _ => Some("collision".to_owned()),
+                    })
+                    .collect()
+            })
+            .collect();
+        (name.to_owned(), outcomes)
+    }
+
+    #[test]
+    fn only_tasks_every_method_completed_are_compared() {
+        let methods = [
+            method("DEFAULT", &[".....", "....."]),
+            method("CODED", &["..t..", "....."]),
+            method("PROJ", &[".....", "b...c"]),
+        ];
+        let c = compare(&methods, 0.5);
+        assert_eq!(c.withheld, None);
+        assert_eq!(c.tasks, 10);
+        // (0, 2) failed by CODED, (1, 0) and (1, 4) by PROJ: gone for every method.
+        assert_eq!(
+            c.compared,
+            [(0, 0), (0, 1), (0, 3), (0, 4), (1, 1), (1, 2), (1, 3)]
+        );
+        assert_eq!(c.excluded(), 3);
+        assert_eq!(
+            c.describe(),
+            "Compared on 7 of 10 tasks: 3 excluded because some method failed them."
+        );
+        let by = failures_by_reason(&methods[2].1);
+        assert_eq!(reasons_text(&by), "blocked 1, collision 1");
+    }
+
+    #[test]
+    fn too_many_failures_withhold_the_comparison() {
+        let methods = [
+            method("DEFAULT", &["....", "...."]),
+            method("PROJ", &["tt.b", "t..."]),
+        ];
+        // PROJ failed 4 of 8: 50 % > 5 %, although 4 pairs are left.
+        let c = compare(&methods, 0.05);
+        assert_eq!(c.compared, [(0, 2), (1, 1), (1, 2), (1, 3)]);
+        assert_eq!(
+            c.withheld.as_deref(),
+            Some(
+                "PROJ failed 4 of 8 tasks (timeout 3, blocked 1), above the experiment's \
+                 max_failure_rate 5 %"
+            )
+        );
+        assert!(c.describe().starts_with("Comparison withheld: PROJ failed"));
+        // Exactly at the rate is allowed, just above it is not.
+        assert_eq!(compare(&methods, 0.5).withheld, None);
+        assert!(compare(&methods, 0.45).withheld.is_some());
+    }
+
+    #[test]
+    fn all_failed_is_withheld_even_when_every_rate_is_allowed() {
+        let methods = [
+            method("DEFAULT", &["c.", "cc"]),
+            method("PROJ", &[".c", "cc"]),
+        ];
+        let c = compare(&methods, 1.0);
+        assert!(c.compared.is_empty());
+        assert_eq!(c.excluded(), 4);
+        let why = c.withheld.unwrap();
+        assert!(why.starts_with("only 0 of 4 tasks"), "{why}");
+        // One pair is not enough either.
+        let methods = [
+            method("DEFAULT", &["c.", "cc"]),
+            method("PROJ", &["c.", "cc"]),
+        ];
+        assert!(
+            compare(&methods, 1.0)
+                .withheld
+                .unwrap()
+                .starts_with("only 1 of 4")
+        );
+    }
+
+    #[test]
+    fn a_task_never_reported_is_hung() {
+        // No evaluation run at all for the method: every task is missing.
+        let o = task_outcomes(&[], PolicySpec::Default, 2, 3);
+        assert_eq!(o.len(), 2);
+        assert!(o.iter().flatten().all(|w| w.as_deref() == Some("hung")));
+        assert_eq!(failures_by_reason(&o)["hung"], 6);
+    }
+
+    #[test]
+    fn percentages_read_plainly() {
+        assert_eq!(percent_text(0.05), "5 %");
+        assert_eq!(percent_text(0.125), "12.5 %");
+        assert_eq!(percent_text(0.0), "0 %");
+        assert_eq!(percent_text(1.0), "100 %");
+    }
 }

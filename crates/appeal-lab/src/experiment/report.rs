@@ -5,8 +5,12 @@
 //! The report is built once as a list of `Block`s and rendered twice, so the Markdown and the
 //! HTML always say the same thing. Nothing in it depends on the wall clock or the thread count:
 //! the same seed gives the same report byte for byte.
+//!
+//! When tasks failed, the report says so first (per method, by reason), and the comparison is made
+//! only on the tasks every method completed, or withheld (see the
+//! [pipeline](super::pipeline) docs); `pvalues.csv` is then not written.
 
-use super::pipeline::{EvalRun, ExperimentResult};
+use super::pipeline::{EvalRun, ExperimentResult, reasons_text};
 use crate::collect::write_csv;
 use crate::pictures::{draw_decision, draw_goals};
 use appeal_core::Vec2;
@@ -80,7 +84,9 @@ enum Block {
     Image { file: &'static str, caption: String },
 }
 
-/// Writes every output file into `dir` (created if needed).
+/// Writes every output file into `dir` (created if needed), replacing the experiment's files there
+/// (the command line calls [`check_output`] first). When the comparison is withheld there is no
+/// `pvalues.csv`, and an old one in `dir` is removed so that it cannot pass for this run's.
 pub fn write_report(result: &ExperimentResult, dir: &Path) -> Result<(), ReportError> {
     std::fs::create_dir_all(dir).map_err(|source| ReportError::Write {
         path: dir.to_owned(),
@@ -99,7 +105,17 @@ pub fn write_report(result: &ExperimentResult, dir: &Path) -> Result<(), ReportE
         result.model.tree.rules().to_text_rounded(4),
     )?;
     write(&dir.join("times.csv"), times_csv(&result.runs))?;
-    write(&dir.join("pvalues.csv"), result.table.to_csv())?;
+    let pvalues = dir.join("pvalues.csv");
+    match &result.table {
+        Some(table) => write(&pvalues, table.to_csv())?,
+        None if pvalues.exists() => {
+            std::fs::remove_file(&pvalues).map_err(|source| ReportError::Write {
+                path: pvalues.clone(),
+                source,
+            })?
+        }
+        None => {}
+    }
     write(&dir.join("summary.json"), summary_json(result))?;
     pictures(result, dir)?;
     let blocks = blocks(result);
@@ -142,7 +158,11 @@ fn summary_json(result: &ExperimentResult) -> String {
                 "tour_seconds": s.run_totals,
                 "improvement_percent": s.improvement.as_ref().map(|i| i.estimate),
                 "improvement_interval": s.improvement.as_ref().map(|i| [i.lower, i.upper]),
+                "mean_task_seconds_compared": s.mean_task_compared,
+                "tasks": s.tasks,
                 "failures": s.failures,
+                "failed": s.failures,
+                "failures_by_reason": s.failures_by_reason,
                 "recoveries": s.recoveries,
                 "approach_points": s.approaches,
             })
@@ -158,8 +178,15 @@ fn summary_json(result: &ExperimentResult) -> String {
             "test": result.model.test.as_ref().map(|m| serde_json::json!({"n": m.n, "rmse": m.rmse, "mae": m.mae, "r2": m.r2})),
         },
         "methods": methods,
-        "pvalues": result.table.p,
-        "method_names": result.table.names,
+        "comparison": {
+            "tasks_per_method": result.comparison.tasks,
+            "compared_tasks": result.comparison.compared.len(),
+            "excluded_tasks": result.comparison.excluded(),
+            "max_failure_rate": result.config.stats.max_failure_rate,
+            "withheld": result.comparison.withheld,
+        },
+        "pvalues": result.table.as_ref().map(|t| &t.p),
+        "method_names": result.summaries.iter().map(|s| s.method.to_string()).collect::<Vec<_>>(),
     });
     serde_json::to_string_pretty(&value).unwrap_or_default()
 }
@@ -293,6 +320,7 @@ fn blocks(result: &ExperimentResult) -> Vec<Block> {
         1,
         format!("{} — {}", c.name, "plan projection under APPEAL"),
     ));
+    failures(result, &mut b);
     if !c.description.is_empty() {
         b.push(Block::Para(c.description.clone()));
     }
@@ -323,68 +351,123 @@ fn blocks(result: &ExperimentResult) -> Vec<Block> {
     )));
 
     b.push(Block::Heading(2, "Results".into()));
+    let any_failed = result.summaries.iter().any(|s| s.failures > 0);
+    let compared = result.comparison.withheld.is_none();
     let mut rows = Vec::new();
     for s in &result.summaries {
-        rows.push(vec![
+        let mut row = vec![
             s.method.to_string(),
             format!("{:.1} ± {:.1}", s.mean_total, s.sd_total),
             format!("{:.2}", s.mean_task),
-            s.improvement.as_ref().map_or("—".into(), fmt_interval),
+        ];
+        if any_failed && compared {
+            row.push(
+                s.mean_task_compared
+                    .map_or("—".into(), |t| format!("{t:.2}")),
+            );
+        }
+        if compared {
+            row.push(s.improvement.as_ref().map_or("—".into(), fmt_interval));
+        }
+        row.extend([
             s.failures.to_string(),
             s.recoveries.to_string(),
             s.approaches.to_string(),
         ]);
+        rows.push(row);
     }
-    b.push(Block::Table(
+    // Without failures the raw figures are the compared ones and need no qualification.
+    let mut header = if any_failed {
         vec![
-            "method".into(),
+            "method".to_string(),
+            "tour time, s (mean ± sd, all tasks)".into(),
+            "mean task time, s (all tasks)".into(),
+        ]
+    } else {
+        vec![
+            "method".to_string(),
             "tour time, s (mean ± sd)".into(),
             "mean task time, s".into(),
-            format!(
-                "faster than {} ({:.0} % interval)",
-                result.summaries[0].method,
-                100.0 * c.stats.confidence
-            ),
-            "failed tasks".into(),
-            "recoveries".into(),
-            "ApproachPoints".into(),
-        ],
-        rows,
-    ));
+        ]
+    };
+    if any_failed && compared {
+        header.push("mean task time, s (compared tasks)".into());
+    }
+    if compared {
+        header.push(format!(
+            "faster than {}{} ({:.0} % interval)",
+            result.summaries[0].method,
+            if any_failed {
+                " on the compared tasks"
+            } else {
+                ""
+            },
+            100.0 * c.stats.confidence
+        ));
+    }
+    header.extend([
+        "failed tasks".into(),
+        "recoveries".into(),
+        "ApproachPoints".into(),
+    ]);
+    b.push(Block::Table(header, rows));
+    b.push(Block::Para(result.comparison.describe()));
     b.push(Block::Image {
         file: "times.png",
-        caption: "Average time per method with error bars (the paper's Figure 5, right).".into(),
+        caption: if any_failed {
+            "Average time per method with error bars (the paper's Figure 5, right); failed tasks \
+             count with the time they took, so this is not the comparison."
+                .into()
+        } else {
+            "Average time per method with error bars (the paper's Figure 5, right).".into()
+        },
     });
 
     b.push(Block::Heading(2, "Significance".into()));
-    b.push(Block::Para(format!(
-        "Randomized paired t-test (Cohen 1995, pp. 168–170) over the {} paired task times (task by \
-         task, run by run). Entry (A, B) is the probability of A being faster than B by at least the \
-         observed mean difference if A and B in fact performed equally well; small entries mean A is \
-         significantly faster. Resampling: {}.",
-        result.table.n,
-        match &result.table.resampling {
-            Some(crate::stats::Resampling::Exact { patterns }) => format!("exact, all {patterns} sign patterns"),
-            Some(crate::stats::Resampling::MonteCarlo { resamples, seed }) => {
-                format!("Monte Carlo, {resamples} resamples (seed {seed})")
-            }
-            None => "none".into(),
+    match &result.table {
+        Some(table) => {
+            b.push(Block::Para(format!(
+                "Randomized paired t-test (Cohen 1995, pp. 168–170) over the {} paired task times \
+                 (task by task, run by run{}). Entry (A, B) is the probability of A being faster \
+                 than B by at least the observed mean difference if A and B in fact performed \
+                 equally well; small entries mean A is significantly faster. Resampling: {}.",
+                table.n,
+                if result.comparison.excluded() > 0 {
+                    "; only tasks every method completed"
+                } else {
+                    ""
+                },
+                match &table.resampling {
+                    Some(crate::stats::Resampling::Exact { patterns }) => {
+                        format!("exact, all {patterns} sign patterns")
+                    }
+                    Some(crate::stats::Resampling::MonteCarlo { resamples, seed }) => {
+                        format!("Monte Carlo, {resamples} resamples (seed {seed})")
+                    }
+                    None => "none".into(),
+                }
+            )));
+            let names = &table.names;
+            let mut header = vec!["A vs. B".to_string()];
+            header.extend(names.iter().cloned());
+            let rows = names
+                .iter()
+                .zip(&table.p)
+                .map(|(n, row)| {
+                    let mut r = vec![n.clone()];
+                    r.extend(row.iter().map(|p| format!("{p:.4}")));
+                    r
+                })
+                .collect();
+            b.push(Block::Table(header, rows));
+            b.push(Block::Para(verdicts(table, c.stats.alpha)));
         }
-    )));
-    let names = &result.table.names;
-    let mut header = vec!["A vs. B".to_string()];
-    header.extend(names.iter().cloned());
-    let rows = names
-        .iter()
-        .zip(&result.table.p)
-        .map(|(n, row)| {
-            let mut r = vec![n.clone()];
-            r.extend(row.iter().map(|p| format!("{p:.4}")));
-            r
-        })
-        .collect();
-    b.push(Block::Table(header, rows));
-    b.push(Block::Para(verdicts(result)));
+        None => b.push(Block::Para(
+            "Not computed: the comparison is withheld (see Failed tasks above). A failed task's \
+             time is how long the robot took to give up, not how fast the method drives."
+                .into(),
+        )),
+    }
 
     b.push(Block::Heading(2, "The learned cost model".into()));
     let m = &result.model;
@@ -423,18 +506,64 @@ fn blocks(result: &ExperimentResult) -> Vec<Block> {
 
     b.push(Block::Heading(2, "Configuration".into()));
     b.push(Block::Pre(c.to_toml()));
-    b.push(Block::Para(
-        "Files: times.csv (method, run, task, seconds, outcome), pvalues.csv, summary.json, data.csv \
-         (training examples), model.json, rules.txt, config.toml."
-            .into(),
-    ));
+    b.push(Block::Para(format!(
+        "Files: times.csv (method, run, task, seconds, outcome), {}summary.json, data.csv \
+         (training examples), model.json, rules.txt, config.toml.",
+        if result.table.is_some() {
+            "pvalues.csv, "
+        } else {
+            ""
+        }
+    )));
     b
 }
 
+/// The failed tasks per method, by reason; nothing when every task was completed. It comes first
+/// in the report because it qualifies every figure after it.
+fn failures(result: &ExperimentResult, b: &mut Vec<Block>) {
+    let failed: usize = result.summaries.iter().map(|s| s.failures).sum();
+    if failed == 0 {
+        return;
+    }
+    let tasks: usize = result.summaries.iter().map(|s| s.tasks).sum();
+    b.push(Block::Heading(2, "Failed tasks".into()));
+    b.push(Block::Para(format!(
+        "{failed} of {tasks} tasks failed. A failed task's time is how long the robot took to give \
+         up, not how fast the method drives: the methods are compared only on the tasks every \
+         method completed, and not at all when a method failed more than {} of its tasks \
+         (max_failure_rate). {}",
+        super::pipeline::percent_text(result.config.stats.max_failure_rate),
+        result.comparison.describe()
+    )));
+    let rows = result
+        .summaries
+        .iter()
+        .map(|s| {
+            vec![
+                s.method.to_string(),
+                s.tasks.to_string(),
+                s.failures.to_string(),
+                if s.failures == 0 {
+                    "—".into()
+                } else {
+                    reasons_text(&s.failures_by_reason)
+                },
+            ]
+        })
+        .collect();
+    b.push(Block::Table(
+        vec![
+            "method".into(),
+            "tasks".into(),
+            "failed".into(),
+            "by reason".into(),
+        ],
+        rows,
+    ));
+}
+
 /// Plain-language verdicts at α.
-fn verdicts(result: &ExperimentResult) -> String {
-    let alpha = result.config.stats.alpha;
-    let t = &result.table;
+fn verdicts(t: &crate::stats::PairwiseTable, alpha: f64) -> String {
     let mut out = format!("At α = {alpha}: ");
     let mut said = Vec::new();
     for i in 0..t.names.len() {
