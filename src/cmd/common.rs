@@ -54,8 +54,12 @@ impl ScenarioArgs {
         let sim = load_sim(self.sim.as_deref(), self.world.as_deref())?;
         let agent = load_agent(self.config.as_deref())?;
         let scenario = match (&self.map, &self.goals) {
-            (Some(map), Some(goals)) => Scenario::from_files(map, goals, sim, agent)
-                .with_context(|| format!("cannot set up the scenario of {}", map.display()))?,
+            (Some(map), Some(goals)) => {
+                let scenario = Scenario::from_files(map, goals, sim, agent)
+                    .with_context(|| format!("cannot set up the scenario of {}", map.display()))?;
+                warn_about_map(map, &scenario.grid);
+                scenario
+            }
             (Some(map), None) => bail!(
                 "{} needs a goals file: pass --goals GOALS.yaml (YAML `goals: [{{name: g0, x: 1.5, y: 2.0}}, ...]`)",
                 map.display()
@@ -65,6 +69,13 @@ impl ScenarioArgs {
                 .context("cannot generate the default office")?,
         };
         Ok(scenario)
+    }
+}
+
+/// Tells the user, on stderr, what about a map changes how appeal reads it.
+pub fn warn_about_map(path: &Path, grid: &appeal_map::OccupancyGrid) {
+    for w in appeal_map::map_warnings(grid) {
+        eprintln!("warning: {}: {w}", path.display());
     }
 }
 

@@ -146,7 +146,9 @@ pub fn run(args: MapArgs) -> anyhow::Result<()> {
 
 fn load(path: &Path) -> anyhow::Result<MapFile> {
     // MapError names the file and the field already.
-    Ok(load_map(path)?)
+    let file = load_map(path)?;
+    super::common::warn_about_map(path, &file.grid);
+    Ok(file)
 }
 
 /// Writes `text` to stdout; a closed pipe (`appeal map info … | head`) is not an error.

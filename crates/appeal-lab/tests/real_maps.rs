@@ -54,7 +54,13 @@ fn scenario(dir: &Path, grid: &OccupancyGrid, goals: &[Goal]) -> Scenario {
     let (map, goals_file) = (dir.join("map.yaml"), dir.join("goals.yaml"));
     save_map(grid, &map, &SaveOptions::default()).unwrap();
     save_goals(&goals_file, goals, false).unwrap();
-    Scenario::from_files(&map, &goals_file, SimConfig::default(), AgentConfig::default()).unwrap()
+    Scenario::from_files(
+        &map,
+        &goals_file,
+        SimConfig::default(),
+        AgentConfig::default(),
+    )
+    .unwrap()
 }
 
 /// The closest the planned path from `a` to `b` (a polyline) comes to `p`.

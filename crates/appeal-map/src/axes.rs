@@ -10,9 +10,10 @@
 //!
 //! 1. **Samples on wall boundaries.** Every non-occupied cell with an occupied 4-neighbour is a
 //!    boundary sample. (Samples sit beside the wall, not on it: a wall one cell thick has the same
-//!    cells on both sides, so the gradient on the wall itself vanishes.) Unknown cells are not
-//!    walls: the free/unknown fringe of a SLAM map follows the laser's reach, not the building.
-//!    (A map with no occupied cell falls back to the boundary of the free cells.)
+//!    cells on both sides, so the gradient on the wall itself vanishes.) The same is done with the
+//!    free cells' boundary, walls drawn as unknown included, and the more rectilinear of the two
+//!    results is kept (see [`main_axes_with`]): usually the free/unknown fringe follows the
+//!    laser's reach, not the building, but some maps draw their walls grey.
 //! 2. **Gradient of the smoothed obstacle indicator.** At each sample we evaluate the derivative of
 //!    a Gaussian (σ = [`AxesParams::blur_sigma_cells`]) of the 0/1 obstacle indicator. The blur turns
 //!    the staircase of a rasterised oblique wall into a smooth edge whose gradient points along the
@@ -142,17 +143,80 @@ pub fn main_axes(grid: &OccupancyGrid) -> MainAxes {
 }
 
 /// The main axes of a grid.
+///
+/// Walls are looked for twice: as the boundary of the occupied cells, and as the boundary of the
+/// free space (occupied or unknown beyond it). The one whose votes agree best on a direction (the
+/// greater `strength`) wins. Occupied cells usually are the walls; but where a map draws its
+/// walls in the unknown grey (ipa office, a third of the GDC floor), a few hundred occupied
+/// specks of clutter would outvote the building, while the free space's edge still runs along it.
 pub fn main_axes_with(grid: &OccupancyGrid, params: &AxesParams) -> MainAxes {
+    let geo = grid.geometry();
     let data = grid.data();
-    let occupied = |i: usize| OccupancyGrid::classify(data[i]) == Occupancy::Occupied;
-    let samples = boundary_orientations(grid.geometry(), occupied, params);
-    let samples = if samples.is_empty() {
-        let non_free = |i: usize| OccupancyGrid::classify(data[i]) != Occupancy::Free;
-        boundary_orientations(grid.geometry(), non_free, params)
+    let occupied = without_specks(geo, |i| {
+        OccupancyGrid::classify(data[i]) == Occupancy::Occupied
+    });
+    let non_free = without_specks(geo, |i| OccupancyGrid::classify(data[i]) != Occupancy::Free);
+    let by_walls = peak_of(&boundary_orientations(geo, |i| occupied[i], params), params);
+    let by_free_space = peak_of(&boundary_orientations(geo, |i| non_free[i], params), params);
+    if by_free_space.strength > by_walls.strength {
+        by_free_space
     } else {
-        samples
-    };
-    peak_of(&samples, params)
+        by_walls
+    }
+}
+
+/// Obstacle pieces shorter than this (m) are clutter, not walls.
+const SPECK_METRES: f64 = 0.3;
+
+/// The obstacle cells that belong to 8-connected pieces of at least [`SPECK_METRES`]' worth of
+/// cells. A speck of one cell has its four boundary samples' normals exactly on the grid axes, so
+/// a few hundred of them (SLAM noise, clutter) outvote an oblique building.
+fn without_specks(geo: &GridGeometry, is_obstacle: impl Fn(usize) -> bool) -> Vec<bool> {
+    let (w, h) = (geo.width, geo.height);
+    let min_cells = (SPECK_METRES / geo.resolution).ceil().max(1.0) as usize;
+    let mut keep: Vec<bool> = (0..w * h).map(&is_obstacle).collect();
+    let mut seen = vec![false; w * h];
+    let mut piece = Vec::new();
+    for start in 0..w * h {
+        if !keep[start] || seen[start] {
+            continue;
+        }
+        piece.clear();
+        piece.push(start);
+        seen[start] = true;
+        let mut k = 0;
+        while k < piece.len() {
+            let i = piece[k];
+            k += 1;
+            let (x, y) = ((i % w) as i64, (i / w) as i64);
+            for (dx, dy) in [
+                (-1, -1),
+                (0, -1),
+                (1, -1),
+                (-1, 0),
+                (1, 0),
+                (-1, 1),
+                (0, 1),
+                (1, 1),
+            ] {
+                let (nx, ny) = (x + dx, y + dy);
+                if nx < 0 || ny < 0 || nx >= w as i64 || ny >= h as i64 {
+                    continue;
+                }
+                let n = ny as usize * w + nx as usize;
+                if keep[n] && !seen[n] {
+                    seen[n] = true;
+                    piece.push(n);
+                }
+            }
+        }
+        if piece.len() < min_cells {
+            for &i in &piece {
+                keep[i] = false;
+            }
+        }
+    }
+    keep
 }
 
 /// A boundary sample: the cell centre (in cells), the normal angle modulo π/2 and its vote.

@@ -27,6 +27,7 @@ pub mod mapserver;
 mod pgm;
 pub mod segmentation;
 pub mod variant;
+pub mod warnings;
 
 pub use ascii::{AsciiMap, parse_ascii_map, write_ascii_map};
 pub use axes::{AxesParams, MainAxes, main_axes};
@@ -46,3 +47,4 @@ pub use segmentation::{
     ClassCounts, PassageClass, Segmentation, SegmentationLayers, SegmentationParams,
     SegmentationParamsError,
 };
+pub use warnings::map_warnings;

@@ -81,3 +81,27 @@ fn coarse_estimate_alone_is_within_a_few_degrees() {
     let e = fold_quarter(main_axes_with(&g, &p).angle - 20f64.to_radians()).to_degrees();
     assert!(e.abs() < 1.0, "{e}");
 }
+
+/// Walls drawn in the unknown grey and a few hundred occupied specks of clutter in the rooms: the
+/// specks alone would put the axes anywhere (a grey-walled office read −4.3° for a building at
+/// 60°/−30°); the free space's edge still runs along the building.
+#[test]
+fn grey_walls_with_occupied_specks_keep_the_buildings_axes() {
+    for deg in [27.0f64, -31.0, 8.0] {
+        let (office, _) = common::office(deg.to_radians(), 0.05);
+        let mut g = appeal_map::variant::grey_walls(&office);
+        let free: Vec<Cell> = (0..g.height())
+            .flat_map(|y| (0..g.width()).map(move |x| Cell::new(x, y)))
+            .filter(|&c| g.get(c) == Occupancy::Free)
+            .collect();
+        let mut s: u64 = 0x9e37_79b9_7f4a_7c15;
+        for _ in 0..400 {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            g.set(free[(s % free.len() as u64) as usize], Occupancy::Occupied);
+        }
+        let e = error_deg(&g, deg);
+        assert!(e.abs() < 0.5, "{deg}°: off by {e}°");
+    }
+}
