@@ -135,10 +135,12 @@ fn without_the_world_model_the_robot_cannot_find_the_other_door() {
 }
 
 #[test]
-fn a_gap_beside_a_box_the_robot_cannot_pass_is_shut_and_it_takes_the_other_door() {
+fn a_gap_beside_a_box_the_robot_cannot_pass_is_planned_around_and_it_takes_the_other_door() {
     // The upper door widened to 1.4 m (rows 6..20); in the true world a 0.3 m box stands in its
-    // middle (rows 12..15), leaving two 0.55 m gaps: wide enough for the cost map's 0.25 m
-    // radius, too narrow for the dynamic window's floor radius and margin.
+    // middle (rows 12..15), leaving two 0.55 m gaps, too narrow for the dynamic window's floor
+    // radius. The planner used to require only 0.25 m, plan through them, and needed the world
+    // model to shut them after the robot was blocked there; it now requires the floor radius
+    // (`AgentConfig::planning_radius`), so the repaired policy goes round by the lower door.
     let mut map = parse_ascii_map(&map_text(), "wide door").unwrap();
     let h = map.grid.height();
     for y in 6..20 {
@@ -153,7 +155,7 @@ fn a_gap_beside_a_box_the_robot_cannot_pass_is_shut_and_it_takes_the_other_door(
     let d = drive(&map, &truth, AgentConfig::default(), 3);
     assert_eq!(d.outcome, Some(TaskOutcome::Done), "{:?}", d.replans);
     assert!(
-        d.replans.iter().any(|r| r.kind == "gap shut"),
+        d.replans.iter().any(|r| r.kind == "repaired"),
         "{:?}",
         d.replans
     );

@@ -145,8 +145,8 @@ pub fn main_axes(grid: &OccupancyGrid) -> MainAxes {
 /// The main axes of a grid.
 ///
 /// Walls are looked for twice: as the boundary of the occupied cells, and as the boundary of the
-/// free space (occupied or unknown beyond it). The one whose votes agree best on a direction (the
-/// greater `strength`) wins. Occupied cells usually are the walls; but where a map draws its
+/// free space (occupied or unknown beyond it). The one whose votes agree clearly better on a
+/// direction (a quarter more `strength`) wins; on a tie, the occupied cells. Occupied cells usually are the walls; but where a map draws its
 /// walls in the unknown grey (ipa office, a third of the GDC floor), a few hundred occupied
 /// specks of clutter would outvote the building, while the free space's edge still runs along it.
 pub fn main_axes_with(grid: &OccupancyGrid, params: &AxesParams) -> MainAxes {
@@ -158,12 +158,19 @@ pub fn main_axes_with(grid: &OccupancyGrid, params: &AxesParams) -> MainAxes {
     let non_free = without_specks(geo, |i| OccupancyGrid::classify(data[i]) != Occupancy::Free);
     let by_walls = peak_of(&boundary_orientations(geo, |i| occupied[i], params), params);
     let by_free_space = peak_of(&boundary_orientations(geo, |i| non_free[i], params), params);
-    if by_free_space.strength > by_walls.strength {
+    // The occupied cells are the walls' own pixels and usually the sharper evidence (the Stata
+    // basement's walls run 0.4° off its grid-aligned unknown fringe, at the same strength): the
+    // free space's edge must be clearly more rectilinear to win.
+    if by_free_space.strength > FREE_SPACE_MARGIN * by_walls.strength {
         by_free_space
     } else {
         by_walls
     }
 }
+
+/// How much more rectilinear (by `strength`) the free space's edge must be than the occupied
+/// cells for its axes to be taken.
+const FREE_SPACE_MARGIN: f64 = 1.25;
 
 /// Obstacle pieces shorter than this (m) are clutter, not walls.
 const SPECK_METRES: f64 = 0.3;
