@@ -101,15 +101,18 @@ fn field(field: &'static str, message: impl Into<String>) -> ConfigError {
 impl AgentConfig {
     /// The clearance (m, between cell centres, as the cost map measures it) the MDP planner
     /// requires of every cell of a path on a map of `resolution`: the cost map's radius, but never
-    /// less than the least distance the dynamic window keeps from an obstacle's surface
-    /// ([`DwaConfig::floor_radius`](appeal_behaviour::DwaConfig::floor_radius)) plus the half cell
-    /// between a cell's centre and its surface. A path through a gap the controller will not drive
-    /// through is a planning error: on a real map it ends "blocked" in front of the gap, every
-    /// alternative expansion tried, instead of going the long way or being rejected at the start.
+    /// less than the least distance the dynamic window keeps from an obstacle
+    /// ([`DwaConfig::floor_radius`](appeal_behaviour::DwaConfig::floor_radius)) as the behaviour
+    /// layer measures it from the same cells (their centre distance less
+    /// [`CELL_MARGIN`](appeal_behaviour::clearance::CELL_MARGIN) cells). A path through a gap the
+    /// controller will not drive through is a planning error: on a real map it ends "blocked" in
+    /// front of the gap, every alternative expansion tried, instead of going the long way or
+    /// being rejected before the robot moves.
     pub fn planning_radius(&self, resolution: f64) -> f64 {
+        let margin = appeal_behaviour::clearance::CELL_MARGIN * resolution;
         self.costmap
             .robot_radius
-            .max(self.behaviour.dwa.floor_radius() + 0.5 * resolution)
+            .max(self.behaviour.dwa.floor_radius() + margin)
     }
 
     /// Checks every field once; after this the run loop trusts the values.

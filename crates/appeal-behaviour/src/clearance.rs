@@ -12,8 +12,10 @@ use appeal_core::{Pose2, Vec2};
 use appeal_map::distance::{DistanceField, Obstacles};
 use appeal_map::{GridGeometry, OccupancyGrid};
 
-/// Cells subtracted from the interpolated centre distance (see the module docs).
-const CELL_MARGIN: f64 = 0.75;
+/// Cells subtracted from the interpolated centre distance (see the module docs). The execution
+/// layer's planner adds the same to the clearance it requires, so that every cell of a planned
+/// path is one the dynamic window finds wide enough.
+pub const CELL_MARGIN: f64 = 0.75;
 
 /// The map's distance field, ready for fast clearance queries in the grid frame.
 #[derive(Clone, Debug)]

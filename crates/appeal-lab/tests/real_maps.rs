@@ -11,32 +11,38 @@ use std::path::Path;
 
 const RES: f64 = 0.05;
 
-/// Two rooms side by side, 10 m × 6 m, joined by a wide door near the top and by a gap of
-/// `gap` metres at mid-height, on the straight line between the goals `a` (left room) and `b`.
-/// `wall` is what the walls are drawn as.
+/// Two rooms side by side, 10 m × 6 m at 0.05 m per cell, joined by a wide door near the top
+/// and by a gap of `gap` metres at mid-height, on the straight line between the goals `a` (left
+/// room) and `b`. `wall` is what the walls are drawn as.
 fn two_rooms(gap: f64, wall: Occupancy) -> (OccupancyGrid, Vec<Goal>) {
-    let (w, h) = (200, 120);
-    let mut g = OccupancyGrid::filled(w, h, RES, Default::default(), Occupancy::Free);
+    two_rooms_at(RES, gap, wall)
+}
+
+/// [`two_rooms`] at `res` metres per cell.
+fn two_rooms_at(res: f64, gap: f64, wall: Occupancy) -> (OccupancyGrid, Vec<Goal>) {
+    let (w, h) = ((10.0 / res).round() as usize, (6.0 / res).round() as usize);
+    let t = (0.15 / res).round().max(1.0) as usize;
+    let mut g = OccupancyGrid::filled(w, h, res, Default::default(), Occupancy::Free);
     let mut set = |x: usize, y: usize| g.set(Cell::new(x, y), wall);
     for x in 0..w {
-        for t in 0..3 {
-            set(x, t);
-            set(x, h - 1 - t);
+        for k in 0..t {
+            set(x, k);
+            set(x, h - 1 - k);
         }
     }
     for y in 0..h {
-        for t in 0..3 {
-            set(t, y);
-            set(w - 1 - t, y);
+        for k in 0..t {
+            set(k, y);
+            set(w - 1 - k, y);
         }
     }
-    let cells = |m: f64| (m / RES).round() as usize;
+    let cells = |m: f64| (m / res).round() as usize;
     let (gap_lo, gap_hi) = (cells(3.0 - gap / 2.0), cells(3.0 + gap / 2.0));
     let (door_lo, door_hi) = (cells(4.6), cells(5.8));
     for y in 0..h {
         let open = (gap_lo..gap_hi).contains(&y) || (door_lo..door_hi).contains(&y);
         if !open {
-            for x in 99..102 {
+            for x in w / 2 - t / 2..w / 2 - t / 2 + t {
                 set(x, y);
             }
         }
@@ -51,6 +57,7 @@ fn two_rooms(gap: f64, wall: Occupancy) -> (OccupancyGrid, Vec<Goal>) {
 
 /// The scenario of a map and goals written as map_server and goals files, as a user has them.
 fn scenario(dir: &Path, grid: &OccupancyGrid, goals: &[Goal]) -> Scenario {
+    std::fs::create_dir_all(dir).unwrap();
     let (map, goals_file) = (dir.join("map.yaml"), dir.join("goals.yaml"));
     save_map(grid, &map, &SaveOptions::default()).unwrap();
     save_goals(&goals_file, goals, false).unwrap();
@@ -82,7 +89,7 @@ fn path_distance_to(scenario: &Scenario, p: Vec2) -> f64 {
 /// into a 0.58 m opening between a wall's end and an unmapped corner, where the dynamic window
 /// keeps at least 0.30 m from every surface; every alternative expansion ended "blocked" there,
 /// task after task. The planner now requires what the controller drives: the dynamic window's
-/// floor radius plus half a cell.
+/// floor radius, measured as the behaviour layer measures the map's clearance.
 #[test]
 fn the_planner_does_not_route_through_a_gap_the_dynamic_window_will_not_drive() {
     let dir = tempfile::tempdir().unwrap();
@@ -90,7 +97,8 @@ fn the_planner_does_not_route_through_a_gap_the_dynamic_window_will_not_drive() 
     let s = scenario(dir.path(), &grid, &goals);
     let config = AgentConfig::default();
     let radius = config.planning_radius(RES);
-    assert!(radius >= config.behaviour.dwa.floor_radius() + 0.5 * RES - 1e-12);
+    let margin = appeal_behaviour::clearance::CELL_MARGIN * RES;
+    assert!(radius >= config.behaviour.dwa.floor_radius() + margin - 1e-12);
     // The gap is 0.55 m: narrower than twice the radius, so the path goes round by the door.
     let through_gap = path_distance_to(&s, Vec2::new(5.0, 3.0));
     assert!(
@@ -119,14 +127,80 @@ fn a_gap_the_robot_fits_through_is_planned_through() {
     assert!(path_distance_to(&s, Vec2::new(5.0, 3.0)) < 0.1);
 }
 
-/// The radius follows the map's resolution: at 0.1 m a cell's centre lies 5 cm from its surface.
+/// The radius follows the map's resolution: the behaviour layer's clearance of a cell is its
+/// centre distance less `CELL_MARGIN` cells.
 #[test]
 fn the_planning_radius_follows_the_resolution() {
     let c = AgentConfig::default();
     let floor = c.behaviour.dwa.floor_radius();
-    assert!((c.planning_radius(0.1) - (floor + 0.05)).abs() < 1e-12);
+    let margin = appeal_behaviour::clearance::CELL_MARGIN * 0.1;
+    assert!((c.planning_radius(0.1) - (floor + margin)).abs() < 1e-12);
     assert!(c.planning_radius(0.1) > c.planning_radius(0.05));
     let mut wide = c.clone();
     wide.costmap.robot_radius = 1.0;
     assert_eq!(wide.planning_radius(0.05), 1.0);
+}
+
+/// The same at 0.1 m per cell (the Intel lab's resolution): a 0.6 m gap stays closed, a 0.9 m
+/// door open.
+#[test]
+fn at_a_coarse_resolution_too_the_planner_keeps_out_of_gaps_the_robot_will_not_drive() {
+    let dir = tempfile::tempdir().unwrap();
+    let (grid, goals) = two_rooms_at(0.1, 0.6, Occupancy::Occupied);
+    let s = scenario(dir.path(), &grid, &goals);
+    let through_gap = path_distance_to(&s, Vec2::new(5.0, 3.0));
+    assert!(
+        through_gap > 1.0,
+        "the path passes {through_gap:.2} m from the 0.6 m gap"
+    );
+    let (grid, goals) = two_rooms_at(0.1, 0.9, Occupancy::Occupied);
+    let s = scenario(dir.path().join("wide").as_path(), &grid, &goals);
+    assert!(path_distance_to(&s, Vec2::new(5.0, 3.0)) < 0.1);
+}
+
+/// The class the tests above stand for: the two rooms turned by an odd angle and resampled to
+/// 0.1 m, so the gap's jambs are staircases and its clearance falls between the lattice's
+/// distances. Whatever the gap, the planned path is one the robot drives: every task ends done.
+/// (Willow Garage resampled to 0.1 m: 13 of 20 tasks failed "blocked" or "stuck" at such gaps
+/// while the planner asked for half a cell beyond the floor radius instead of the behaviour
+/// layer's `CELL_MARGIN`; here the 0.8 m gap timed out.)
+#[test]
+fn rotated_and_coarse_gaps_are_driven_or_avoided_never_given_up_at() {
+    let angle = 23f64.to_radians();
+    let turn = |p: Vec2| {
+        let c = Vec2::new(5.0, 3.0);
+        let d = p - c;
+        let (s, k) = angle.sin_cos();
+        c + Vec2::new(k * d.x - s * d.y, s * d.x + k * d.y)
+    };
+    for gap in [0.6, 0.65, 0.7, 0.75, 0.8] {
+        let dir = tempfile::tempdir().unwrap();
+        let (grid, goals) = two_rooms(gap, Occupancy::Occupied);
+        let turned = appeal_map::variant::rotate(&grid, angle).unwrap();
+        let coarse = appeal_map::variant::resample(&turned, 0.1).unwrap();
+        let goals: Vec<Goal> = goals
+            .iter()
+            .map(|g| {
+                let p = turn(g.position());
+                Goal {
+                    name: g.name.clone(),
+                    x: p.x,
+                    y: p.y,
+                }
+            })
+            .collect();
+        let s = scenario(dir.path(), &coarse, &goals);
+        let policy = Box::new(DefaultPolicy::new(s.world.config().default_index()));
+        let options = MissionOptions::reports_only();
+        let result = run_mission(&s, &[0, 1], policy, 1, &options, |_| {}).unwrap();
+        let r = &result.reports[0];
+        assert_eq!(
+            r.outcome,
+            TaskOutcome::Done,
+            "gap {gap} m: {:?} after {:.1} s, passing {:.2} m from the gap",
+            r.outcome,
+            r.seconds,
+            path_distance_to(&s, turn(Vec2::new(5.0, 3.0)))
+        );
+    }
 }
