@@ -291,6 +291,13 @@ fn flood_fill_into(
     while let Some(c) = queue.pop_front() {
         for (n, _) in geo.neighbours8(c) {
             let i = geo.index(n);
+            // A diagonal step needs both cells beside it passable, as the MDP planner's moves do
+            // (no corner cutting): a region joined only corner to corner is two regions to the
+            // robot, and goals validated across it were rejected when their task started.
+            let diagonal = n.x != c.x && n.y != c.y;
+            if diagonal && !(passable(Cell::new(n.x, c.y)) && passable(Cell::new(c.x, n.y))) {
+                continue;
+            }
             if !seen[i] && passable(n) {
                 seen[i] = true;
                 count += 1;
@@ -320,6 +327,33 @@ mod tests {
         let m = parse_ascii_map(TWO_ROOMS, "two rooms").unwrap();
         let gs: Vec<Goal> = goals.iter().map(|n| m.point(n).unwrap().clone()).collect();
         validate_goals_for_radius(&m.grid, radius, &gs)
+    }
+
+    /// g4s office, spread goals: two rooms joined only where two cells touch at a corner passed
+    /// validation, and the planner (no corner cutting) rejected every task between them.
+    #[test]
+    fn rooms_touching_only_at_a_corner_are_not_connected() {
+        let m = parse_ascii_map(
+            "
+            resolution 0.1
+            #######
+            #A.####
+            #..####
+            ###..B#
+            ###...#
+            #######
+            ",
+            "corner",
+        )
+        .unwrap();
+        let gs: Vec<Goal> = ["A", "B"]
+            .iter()
+            .map(|n| m.point(n).unwrap().clone())
+            .collect();
+        assert!(matches!(
+            validate_goals_for_radius(&m.grid, 0.0, &gs),
+            Err(MapError::GoalUnreachable { .. })
+        ));
     }
 
     #[test]
