@@ -85,6 +85,44 @@ fn tracking_keeps_the_estimate_within_centimetres_while_driving_on_it() {
     }
 }
 
+/// Walls drawn in the unknown grey (ipa office, much of Willow Garage): the simulated laser, as a
+/// real one, ends on them. A likelihood field of the occupied cells alone read every such beam
+/// as a miss and the estimate slid along the corridors; built from the free space's boundary it
+/// tracks as on a map with black walls.
+#[test]
+fn tracking_holds_on_a_map_whose_walls_are_drawn_grey() {
+    let sim = sim_config();
+    let black = office(1, &sim);
+    let grey = office_of(
+        appeal_map::variant::grey_walls(&black.map),
+        black.goals.clone(),
+        &sim,
+    );
+    let (samples, route) = run_tracking(&grey, &sim, 1, 6);
+    assert!(route.goals_reached >= 3, "{route:?}");
+    let (pos, _) = mean_p95(samples.iter().map(Sample::position_error).collect());
+    let worst_grey = samples
+        .iter()
+        .map(Sample::position_error)
+        .fold(0.0, f64::max);
+    eprintln!("boundary field on grey walls: mean {pos:.3} m, worst {worst_grey:.2} m");
+    assert!(pos < 0.05, "grey walls: mean error {pos} m");
+    // The control: the same run with the field of occupied cells only (none are left).
+    let mut occupied_only = office_of(grey.map.clone(), grey.goals.clone(), &sim);
+    occupied_only.field = appeal_map::distance::DistanceField::from_grid(
+        &occupied_only.map,
+        appeal_map::distance::Obstacles::Occupied,
+    );
+    let (samples, _) = run_tracking(&occupied_only, &sim, 1, 6);
+    let (mean, _) = mean_p95(samples.iter().map(Sample::position_error).collect());
+    let worst = samples
+        .iter()
+        .map(Sample::position_error)
+        .fold(0.0, f64::max);
+    eprintln!("occupied-only field on grey walls: mean {mean:.3} m, worst {worst:.2} m");
+    assert!(mean > 3.0 * pos, "occupied-only field: mean {mean} m");
+}
+
 #[test]
 fn dead_reckoning_alone_drifts_far_more() {
     // The reason for MCL: on the same run, odometry (started at the true pose) ends far off.

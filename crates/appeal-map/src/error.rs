@@ -334,7 +334,7 @@ pub enum MapError {
 
     /// A goal that the robot cannot reach from the others.
     #[error(
-        "goal {name:?}: ({x}, {y}) cannot be reached from goal {from:?} by a robot of radius {radius} m (no 8-connected path through cells with enough clearance)"
+        "goal {name:?}: ({x}, {y}) cannot be reached from goal {from:?} by a robot of radius {radius} m: no path through cells with that clearance (moving as the planner does, 8-connected without cutting corners) joins them; move the goal, or widen the passage in the map"
     )]
     GoalUnreachable {
         name: String,

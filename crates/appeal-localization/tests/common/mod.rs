@@ -16,7 +16,7 @@ use std::time::Duration;
 /// A generated office and everything computed from it once.
 pub struct Office {
     pub map: OccupancyGrid,
-    /// Distance to occupied cells, for the likelihood field.
+    /// Distance to non-free cells, for the likelihood field.
     pub field: DistanceField,
     pub goals: Vec<Vec2>,
     pub ctx: BehaviourContext,
@@ -29,13 +29,17 @@ pub fn office(seed: u64, sim: &SimConfig) -> Office {
         ..OfficeParams::default()
     })
     .unwrap();
-    let map = office.grid;
+    let goals = office.goals.iter().map(|g| g.position()).collect();
+    office_of(office.grid, goals, sim)
+}
+
+/// The same for any map and goal points.
+pub fn office_of(map: OccupancyGrid, goals: Vec<Vec2>, sim: &SimConfig) -> Office {
     let field = DistanceField::from_grid(&map, Obstacles::OccupiedOrUnknown);
     let mut c = BehaviourConfig::default();
     c.dwa = c.dwa.limited_to(sim.robot.v_max, sim.robot.omega_max());
     let ctx = BehaviourContext::new(&map, c).unwrap();
     let costmap = Arc::new(CostMap::new(&map, CostMapParams::default()).unwrap());
-    let goals = office.goals.iter().map(|g| g.position()).collect();
     Office {
         map,
         field,
