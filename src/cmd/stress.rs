@@ -112,7 +112,7 @@ pub fn run(mut args: StressArgs) -> anyhow::Result<()> {
     }
     // A map of the user's own: every episode drives it (loaded once, checked before any robot
     // moves); otherwise the generated offices.
-    let map = match args.scenario.map {
+    let mut map = match args.scenario.map {
         Some(_) => Some(args.scenario.load()?),
         None => None,
     };
@@ -132,15 +132,12 @@ pub fn run(mut args: StressArgs) -> anyhow::Result<()> {
         .build()
         .context("cannot start worker threads")?;
     let first = args.scenario.office_seed;
-    let seeds: Vec<u64> = match map {
+    let seeds: Vec<u64> = match &map {
         Some(_) => vec![first],
         None => (0..args.offices).map(|k| first + k).collect(),
     };
     let pictures = args.out.join("failures");
-    if args.force && pictures.exists() {
-        std::fs::remove_dir_all(&pictures)
-            .with_context(|| format!("cannot remove the old {}", pictures.display()))?;
-    }
+    clear_old_pictures(&pictures)?;
     std::fs::create_dir_all(&pictures)
         .with_context(|| format!("cannot create {}", pictures.display()))?;
     let opts = StressOptions {
@@ -149,7 +146,6 @@ pub fn run(mut args: StressArgs) -> anyhow::Result<()> {
         seed: args.seed,
         pictures: Some(pictures),
     };
-    let mut map = map;
 
     let bar = ProgressBar::new(args.tasks as u64);
     bar.set_style(
@@ -206,6 +202,23 @@ fn place(site: Option<&Path>, office_seed: u64) -> String {
             .map_or_else(|| map.display().to_string(), |n| n.to_string_lossy().into()),
         None => format!("office {office_seed}"),
     }
+}
+
+/// Removes the failure pictures an earlier run (`--force`) left in `dir`, and nothing else: a
+/// picture of a task that no longer fails must not look current.
+fn clear_old_pictures(dir: &Path) -> anyhow::Result<()> {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return Ok(());
+    };
+    for e in entries.flatten() {
+        let name = e.file_name();
+        let name = name.to_string_lossy();
+        if name.starts_with("episode") && name.ends_with(".png") {
+            std::fs::remove_file(e.path())
+                .with_context(|| format!("cannot remove the old {}", e.path().display()))?;
+        }
+    }
+    Ok(())
 }
 
 /// Spreads `--goal-count` goals over MAP for the robot the run drives (its planning radius) and
