@@ -87,11 +87,25 @@ pub struct DynamicWindow {
     obstacles: ScanObstacles,
     samples: Vec<Sample>,
     smoothed: Vec<f64>,
+    /// The way ahead leads through a passage narrower than twice the clear radius (see
+    /// [`narrow_ahead`](Self::narrow_ahead)).
+    narrow: bool,
 }
 
 impl DynamicWindow {
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// Tells the window whether the way ahead (the local plan) leads through a passage narrower
+    /// than twice the clear radius. Then, while no new scan point is within reach (a passage of
+    /// the map alone), the floor radius holds for the map even while the robot is still outside
+    /// every margin: with the clear radius, each arc into such a
+    /// passage met its threshold within the first step, nothing that moved was admissible, and
+    /// the robot stood in front of a passage it fits through (Intel lab: a 0.69 m gap between two
+    /// specks of clutter, 1 of 40 tasks "stuck").
+    pub fn narrow_ahead(&mut self, narrow: bool) {
+        self.narrow = narrow;
     }
 
     /// The new (map-unexplained) scan points of the last [`sense`](Self::sense).
@@ -157,12 +171,21 @@ impl DynamicWindow {
         // Already inside the margin (pushed there, or the map is off): arcs may not get closer.
         // Inside the margin of a box, the wall across the gap gets the floor as well
         // (`contact_threshold_among`): the gap the local planner found stays open to the arcs.
-        let nearest = self
+        let nearest_point = self
             .obstacles
             .points()
             .first()
-            .map_or(c0, |p| p.range.min(c0));
-        let thr_map = c.contact_threshold_among(c0, nearest);
+            .map_or(f64::INFINITY, |p| p.range);
+        let nearest = nearest_point.min(c0);
+        // A narrow passage of the map alone: with something new (a box, a person) near, the rules
+        // for being inside its margin already decide.
+        let map_passage = self.narrow && nearest_point >= c.horizon + c.clear_radius();
+        let shared = if map_passage {
+            c.floor_radius()
+        } else {
+            nearest
+        };
+        let thr_map = c.contact_threshold_among(c0, shared.min(nearest));
         let first = (((c0 - thr_map) * JUMP / ctx.arcs().step()).min(1e6) as usize).max(1);
         let from = ArcStart {
             pg,

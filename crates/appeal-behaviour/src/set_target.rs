@@ -224,6 +224,22 @@ impl SetTarget {
         })
     }
 
+    /// Whether the local plan, within the dynamic window's reach of the robot, passes closer to a
+    /// map obstacle than the clear radius: a passage the robot fits through only with the floor
+    /// radius (see [`DynamicWindow::narrow_ahead`]).
+    fn narrow_ahead(&self, ctx: &BehaviourContext, pos: Vec2) -> bool {
+        let Some(plan) = &self.plan else {
+            return false;
+        };
+        let c = &ctx.config().dwa;
+        let reach = c.horizon + c.clear_radius();
+        let map = ctx.clearance();
+        plan.path
+            .iter()
+            .filter(|q| q.distance(pos) <= reach)
+            .any(|&q| map.at(q) < c.clear_radius())
+    }
+
     /// Distance (m) from `at` to the nearest obstacle: the map's clearance or a remembered new
     /// scan point, whichever is nearer.
     fn clearance_at(&self, ctx: &BehaviourContext, at: Vec2) -> f64 {
@@ -400,6 +416,8 @@ impl ElementaryTask for SetTarget {
         }
 
         let limit = Self::speed_limit(ctx, remaining);
+        let narrow = self.narrow_ahead(ctx, pos);
+        self.dwa.narrow_ahead(narrow);
         let mut decision = self.dwa.decide(
             ctx,
             p.pose,

@@ -360,3 +360,26 @@ fn drives_on_when_the_person_ahead_has_walked_on() {
         "commands after the corridor cleared: {after:?}"
     );
 }
+
+/// Intel lab (0.1 m per cell), spread goals: the robot stood at (32.50, 2.74) in front of a
+/// gap between two specks of clutter whose middle is 0.34 m from either side as the behaviour
+/// layer measures the map — above the floor radius, below the clear radius. Outside every margin
+/// (0.38 m) the dynamic window kept the clear radius, every arc into the gap met it within its
+/// first step, nothing that moved was admissible, and the robot stood there until it was Stuck
+/// (1 of 40 tasks). The local plan leads through a narrow passage, so the floor now holds before
+/// the robot is inside it.
+#[test]
+fn drives_through_a_gap_that_only_the_floor_radius_admits() {
+    let Some(path) = appeal_testkit::shared_data("maps/intel_lab/intel.yaml") else {
+        return;
+    };
+    let map = appeal_map::load_map(&path).unwrap().grid;
+    arrives(
+        &map,
+        &map,
+        Pose2::new(32.5, 2.74, -0.49),
+        Vec2::new(33.45, 1.95),
+        0.2,
+        10.0,
+    );
+}
