@@ -15,8 +15,8 @@ pub struct ScenarioArgs {
     /// The goal points (YAML `goals: [{name, x, y}]`). Needed with MAP.
     #[arg(long, value_name = "GOALS.yaml")]
     pub goals: Option<PathBuf>,
-    /// Seed of the generated office (without MAP).
-    #[arg(long, default_value_t = 1, value_name = "N")]
+    /// Seed of the generated office (without MAP); for `stress`, of the first office.
+    #[arg(long, default_value_t = 1, value_name = "N", alias = "first-office")]
     pub office_seed: u64,
     /// How the world differs from the map: boxes, people, noise (WORLD.toml).
     #[arg(long, value_name = "WORLD.toml")]

@@ -416,15 +416,22 @@ impl ElementaryTask for SetTarget {
         }
 
         let limit = Self::speed_limit(ctx, remaining);
-        let narrow = self.narrow_ahead(ctx, pos);
-        self.dwa.narrow_ahead(narrow);
-        let mut decision = self.dwa.decide(
-            ctx,
-            p.pose,
-            p.velocity,
-            self.heading_point,
-            self.turn_limit(ctx, p, self.heading_point, limit),
-        );
+        self.dwa.narrow_ahead(false);
+        let turn_limit = self.turn_limit(ctx, p, self.heading_point, limit);
+        let mut decision = self
+            .dwa
+            .decide(ctx, p.pose, p.velocity, self.heading_point, turn_limit);
+        // Nothing that moves keeps the clear radius, and the way ahead is a passage of the map
+        // that only the floor radius admits: the floor holds now, not only once inside the
+        // margin. Only then — keeping the clear radius elsewhere keeps the robot off walls
+        // where people may come (Yujin, exp1: floor-first in every narrow door doubled the
+        // tasks lost among the people).
+        if decision.advancing == 0 && self.narrow_ahead(ctx, pos) {
+            self.dwa.narrow_ahead(true);
+            decision = self
+                .dwa
+                .decide(ctx, p.pose, p.velocity, self.heading_point, turn_limit);
+        }
 
         // Inside an obstacle's margin with nothing that moves admissible: escape.
         let clear = cfg.dwa.clear_radius() + ESCAPE_BAND;
