@@ -1,14 +1,10 @@
 //! `appeal experiment` as a user runs it: a tiny experiment file, the command-line overrides.
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
+mod common;
+use common::appeal;
 
-fn appeal(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_appeal"))
-        .args(args)
-        .output()
-        .expect("the appeal binary runs")
-}
+use std::path::PathBuf;
+use std::process::Output;
 
 const TINY: &str = r#"
 name = "tiny"

@@ -1,14 +1,10 @@
 //! `appeal learn` and `appeal model show|eval` as a user runs them.
 
-use std::path::Path;
-use std::process::{Command, Output};
+mod common;
+use common::appeal;
 
-fn appeal(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_appeal"))
-        .args(args)
-        .output()
-        .expect("the appeal binary runs")
-}
+use std::path::Path;
+use std::process::Output;
 
 fn text(o: &Output) -> (String, String) {
     (

@@ -1,6 +1,9 @@
 //! `appeal map info`, `render`, `goals` and `variant` end to end, on a small office written to a
 //! temp dir and, when the shared data is there, on real maps.
 
+mod common;
+use common::appeal;
+
 use appeal_core::Pose2;
 use appeal_map::{
     Cell, Occupancy, OccupancyGrid, SaveOptions, load_goals, load_map, save_map,
@@ -8,7 +11,6 @@ use appeal_map::{
 };
 use appeal_testkit::shared_data;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 /// Two 5 m × 4 m rooms joined by a 0.9 m door, at 5 cm; unknown around them.
 fn write_map(dir: &Path) -> PathBuf {
@@ -36,13 +38,6 @@ fn write_map(dir: &Path) -> PathBuf {
     let yaml = dir.join("two_rooms.yaml");
     save_map(&g, &yaml, &SaveOptions::default()).expect("saves");
     yaml
-}
-
-fn appeal(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_appeal"))
-        .args(args)
-        .output()
-        .expect("runs")
 }
 
 #[test]

@@ -1,10 +1,12 @@
 //! `appeal stress MAP` end to end: goals spread over a map of the user's own, failures with their
 //! reproducing command and picture, nothing overwritten without `--force`.
 
+mod common;
+use common::appeal;
+
 use appeal_core::Pose2;
 use appeal_map::{Cell, Occupancy, OccupancyGrid, SaveOptions, load_goals, save_map};
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 /// A 6 m × 4 m room and a 4 m × 4 m room joined by a 1 m door, at 5 cm; unknown around them.
 fn write_map(dir: &Path) -> PathBuf {
@@ -24,13 +26,6 @@ fn write_map(dir: &Path) -> PathBuf {
     let yaml = dir.join("rooms.yaml");
     save_map(&g, &yaml, &SaveOptions::default()).expect("saves");
     yaml
-}
-
-fn appeal(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_appeal"))
-        .args(args)
-        .output()
-        .expect("runs")
 }
 
 fn text(out: &std::process::Output) -> String {
