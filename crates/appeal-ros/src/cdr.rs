@@ -30,13 +30,17 @@ pub enum ByteOrder {
 /// Why a message could not be encoded or decoded.
 #[derive(Debug, Error)]
 pub enum CdrError {
-    #[error("CDR message of {len} bytes is too short for the {ENCAPSULATION_LEN}-byte encapsulation header")]
+    #[error(
+        "CDR message of {len} bytes is too short for the {ENCAPSULATION_LEN}-byte encapsulation header"
+    )]
     TooShort { len: usize },
     #[error(
         "unsupported CDR encapsulation {0:02x?}: expected CDR little endian [00, 01] or big endian [00, 00]"
     )]
     BadEncapsulation([u8; 2]),
-    #[error("{count} bytes after the end of a {type_name} message (at most {MAX_PADDING} bytes of padding allowed)")]
+    #[error(
+        "{count} bytes after the end of a {type_name} message (at most {MAX_PADDING} bytes of padding allowed)"
+    )]
     TrailingBytes {
         type_name: &'static str,
         count: usize,

@@ -75,7 +75,8 @@ pub fn time_from_secs_f64(secs: f64) -> Result<Time, ConvertError> {
 
 /// A ROS time from appeal's robot time (a duration since the robot started), exactly.
 pub fn time_from_duration(d: std::time::Duration) -> Result<Time, ConvertError> {
-    let sec = i32::try_from(d.as_secs()).map_err(|_| ConvertError::TimeOutOfRange(d.as_secs_f64()))?;
+    let sec =
+        i32::try_from(d.as_secs()).map_err(|_| ConvertError::TimeOutOfRange(d.as_secs_f64()))?;
     Ok(Time {
         sec,
         nanosec: d.subsec_nanos(),
@@ -208,7 +209,12 @@ pub fn laser_scan_from_msg(msg: &RosScan) -> LaserScan {
 
 /// Odometry: `pose` in `header.frame_id` (normally `odom`), `velocity` in the robot frame
 /// `child_frame_id` (normally `base_link`); covariances all zero ("unknown").
-pub fn odometry_msg(header: Header, child_frame_id: &str, pose: Pose2, velocity: Twist) -> Odometry {
+pub fn odometry_msg(
+    header: Header,
+    child_frame_id: &str,
+    pose: Pose2,
+    velocity: Twist,
+) -> Odometry {
     Odometry {
         header,
         child_frame_id: child_frame_id.to_owned(),

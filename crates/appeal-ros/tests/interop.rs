@@ -111,7 +111,10 @@ fn rosbags_agrees_with_our_bytes_values_and_definitions() {
                 Ok(out) => String::from_utf8_lossy(&out.stderr).into_owned(),
                 Err(e) => e.to_string(),
             };
-            assert!(!required, "APPEAL_PYTHON={python:?} cannot import rosbags: {why}");
+            assert!(
+                !required,
+                "APPEAL_PYTHON={python:?} cannot import rosbags: {why}"
+            );
             eprintln!("skipped: APPEAL_PYTHON={python:?} cannot import rosbags: {why}");
             return;
         }
@@ -133,5 +136,8 @@ fn rosbags_agrees_with_our_bytes_values_and_definitions() {
     assert!(out.status.success(), "rosbags disagrees:\n{stdout}");
     // Two typestores (Humble, Jazzy), every sample in each.
     let expected = format!("interop: {} passed, 0 failed", 2 * samples.len());
-    assert!(stdout.contains(&expected), "expected '{expected}' in:\n{stdout}");
+    assert!(
+        stdout.contains(&expected),
+        "expected '{expected}' in:\n{stdout}"
+    );
 }

@@ -15,6 +15,8 @@ use appeal_ros::std_msgs::{ColorRGBA, Header};
 use appeal_ros::tf2_msgs::TFMessage;
 use appeal_ros::visualization_msgs::{Marker, MarkerArray, MeshFile, UVCoordinate};
 
+// Each test binary reads only some of the samples.
+#[allow(dead_code)]
 pub struct Samples {
     pub time: Time,
     pub duration: Duration,
@@ -80,7 +82,12 @@ pub fn build() -> Samples {
     let tf = convert::tf_message(time, Pose2::new(0.1, 0.2, 0.05), Pose2::new(3.0, 4.0, -1.0));
     let path = convert::path_msg(
         convert::header(time, convert::MAP_FRAME),
-        &[Vec2::new(0.0, 0.0), Vec2::new(1.0, 1.0), Vec2::new(1.0, 1.0), Vec2::new(1.0, 3.0)],
+        &[
+            Vec2::new(0.0, 0.0),
+            Vec2::new(1.0, 1.0),
+            Vec2::new(1.0, 1.0),
+            Vec2::new(1.0, 3.0),
+        ],
     );
     let color = ColorRGBA {
         r: 0.1,
@@ -104,7 +111,7 @@ pub fn build() -> Samples {
         id: -7,
         r#type: Marker::LINE_STRIP,
         action: Marker::ADD,
-        pose: pose,
+        pose,
         scale: Vector3 {
             x: 0.05,
             y: 0.0,
