@@ -4,6 +4,8 @@
 //! bytes name the representation (`00 01` CDR little endian, `00 00` CDR big endian) and whose
 //! last two are options, then the body, aligned relative to the start of the body. The body is
 //! written and read by `cdr-encoding`; the header and the trailing-data check are ours.
+//! One leniency comes from `cdr-encoding`: a string whose last byte is not NUL is accepted (its
+//! last byte dropped), where rosbags rejects it.
 
 use crate::RosMessage;
 use byteorder::{BigEndian, LittleEndian};

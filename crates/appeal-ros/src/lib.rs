@@ -1,14 +1,15 @@
 //! ROS 2 messages for appeal: what MCAP recordings and ROS 2 robots (over zenoh) both speak.
 //!
 //! * **Types** ([`msgs`]): plain serde structs, one module per ROS package, fields in the order
-//!   and of the types of the ROS 2 **Jazzy** `.msg` files. Humble's definitions are the same for
-//!   every type here as rosbags 0.11.9 stores them; `visualization_msgs/Marker` follows Jazzy
-//!   (with `texture_resource`, `texture`, `uv_coordinates`, `mesh_file`).
+//!   and of the types of the ROS 2 **Jazzy** `.msg` files. `visualization_msgs/Marker` is Jazzy's
+//!   (with `texture_resource`, `texture`, `uv_coordinates`, `mesh_file`); rosbags 0.11.9's Humble
+//!   store has the same fields for every type here, and lacks only Marker's constant
+//!   `ARROW_STRIP=12`, which is not on the wire.
 //! * **CDR** ([`encode`], [`decode`]): ROS 2's wire format is plain CDR behind a 4-byte
-//!   encapsulation header. The body is done by `cdr-encoding` (0.11, Atostek, the serializer of
-//!   RustDDS, maintained and used on real DDS traffic) rather than `cdr` 0.2, which has not been
-//!   released since 2021; we write the header (`00 01 00 00`, little endian) ourselves and read
-//!   either byte order. Decoding never panics: short, malformed or trailing input is a
+//!   encapsulation header. The body is done by `cdr-encoding` (0.11, Atostek: the serializer
+//!   RustDDS uses on real DDS traffic, still developed) rather than `cdr` 0.2, older and less
+//!   active; `cdr`'s one extra, writing the encapsulation header, is four bytes we write
+//!   ourselves (`00 01 00 00`, little endian). We read either byte order. Decoding never panics: short, malformed or trailing input is a
 //!   [`CdrError`].
 //! * **Definitions** ([`RosMessage::definition`]): the `ros2msg` schema text MCAP stores
 //!   (see [`schema`]).
