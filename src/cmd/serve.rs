@@ -41,9 +41,26 @@ pub struct ServeArgs {
     /// TCP port; 0 picks a free one.
     #[arg(long, default_value_t = 8080)]
     pub port: u16,
-    /// Address to listen on. Keep 127.0.0.1 unless others on the network should steer the robot.
+    /// Address to listen on. Keep 127.0.0.1 unless others on the network should steer the robot:
+    /// any other address needs an access token (--token, $APPEAL_TOKEN, or one generated and
+    /// printed with the URL).
     #[arg(long, default_value = "127.0.0.1", value_name = "ADDR")]
     pub bind: IpAddr,
+    /// The access token (16-256 characters of A-Z a-z 0-9 - _ . ~). Commands and task changes
+    /// without it get 401, and so does viewing unless --public-view. Optional on 127.0.0.1 but
+    /// honoured when given. Prefer $APPEAL_TOKEN: a command line is visible to other users.
+    #[arg(long, value_name = "TOKEN")]
+    pub token: Option<String>,
+    /// With a token: let anyone watch (page, map, live stream) without it; steering still needs it.
+    #[arg(long)]
+    pub public_view: bool,
+    /// A further origin whose pages may use the API (scheme://host[:port]); repeatable. The
+    /// server's own page is always allowed, requests without Origin (curl) too; others get 403.
+    #[arg(long, value_name = "ORIGIN")]
+    pub allow_origin: Vec<String>,
+    /// Most viewers connected at once; more get 503.
+    #[arg(long, default_value_t = 128, value_name = "N")]
+    pub max_viewers: usize,
     /// Seed of the simulator's noise, boxes and people, and of RANDOM.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -139,10 +156,26 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
     options.speed = args.speed;
     options.paused = args.paused;
     options.publish_hz = args.publish_hz;
+    options.limits.max_viewers = args.max_viewers;
     let addr = SocketAddr::new(args.bind, args.port);
+    let from_env = std::env::var("APPEAL_TOKEN").ok().filter(|t| !t.is_empty());
+    let token = match args.token.or(from_env) {
+        Some(t) => Some(t),
+        None if !args.bind.is_loopback() => Some(appeal_web::generate_token()?),
+        None => None,
+    };
+    let query = token
+        .as_ref()
+        .map_or_else(String::new, |t| format!("?token={t}"));
+    options.access = appeal_web::Access {
+        token,
+        public_view: args.public_view,
+        allowed_origins: args.allow_origin,
+    };
+    options.access.check()?;
     println!("building the world model (segmentation, cost map) …");
     appeal_web::serve_blocking(options, addr, |addr| {
-        println!("appeal serve: open http://{addr}/  (Ctrl-C stops)");
+        println!("appeal serve: open http://{addr}/{query}  (Ctrl-C stops)");
     })?;
     Ok(())
 }

@@ -1,12 +1,14 @@
 //! Putting it together: the world model, the simulation thread and the shared state of the
 //! handlers, built from [`ServeOptions`].
 
+use crate::access::Access;
 use crate::assets::{MapImages, MapInfo, MapInfoParts};
 use crate::error::{ApiError, SetupError};
 use crate::options::{Limits, ServeOptions};
 use crate::policy::{PolicyContext, make_policy};
 use crate::protocol::{MAX_SPEED, MIN_SPEED};
 use crate::sim::{Action, LoopConfig, Published, Request, SimLoop};
+use crate::viewer::Stats;
 use appeal_agent::{CostModel, Executive, ExpansionPolicy, ProjectionMode, World};
 use appeal_core::Vec2;
 use appeal_map::Goal;
@@ -30,6 +32,8 @@ pub(crate) struct AppState {
     pub projection: ProjectionMode,
     pub limits: Limits,
     pub viewers: AtomicUsize,
+    pub access: Access,
+    pub stats: Stats,
 }
 
 /// Builds the world, the robot and the executive, and starts the simulation thread.
@@ -49,7 +53,9 @@ pub(crate) fn build(options: ServeOptions) -> Result<Arc<AppState>, SetupError> 
         paused,
         publish_hz,
         limits,
+        access,
     } = options;
+    access.check()?;
     if !(speed.is_finite() && (MIN_SPEED..=MAX_SPEED).contains(&speed)) {
         return Err(SetupError::Speed(speed));
     }
@@ -130,6 +136,8 @@ pub(crate) fn build(options: ServeOptions) -> Result<Arc<AppState>, SetupError> 
         projection,
         limits,
         viewers: AtomicUsize::new(0),
+        access,
+        stats: Stats::default(),
     }))
 }
 

@@ -48,6 +48,9 @@ pub enum ApiError {
     /// A request from a page of another site (cross-site request forgery guard).
     #[error("requests from other sites are refused (Origin {0})")]
     Forbidden(String),
+    /// The server has an access token and the request does not carry it (or a wrong one).
+    #[error("{0}")]
+    Unauthorized(String),
     /// The body is not declared as JSON.
     #[error("send the command as JSON with the header `Content-Type: application/json`")]
     NotJson,
@@ -75,6 +78,7 @@ impl ApiError {
             ApiError::NotFound(_) => "not_found",
             ApiError::MethodNotAllowed => "method_not_allowed",
             ApiError::Forbidden(_) => "forbidden",
+            ApiError::Unauthorized(_) => "unauthorized",
             ApiError::NotJson => "not_json",
             ApiError::TooManyViewers(_) => "too_many_viewers",
             ApiError::Unavailable(_) => "unavailable",
@@ -95,6 +99,7 @@ impl ApiError {
             ApiError::TooLarge(_) => StatusCode::PAYLOAD_TOO_LARGE,
             ApiError::MethodNotAllowed => StatusCode::METHOD_NOT_ALLOWED,
             ApiError::Forbidden(_) => StatusCode::FORBIDDEN,
+            ApiError::Unauthorized(_) => StatusCode::UNAUTHORIZED,
             ApiError::NotJson => StatusCode::UNSUPPORTED_MEDIA_TYPE,
             ApiError::TooManyViewers(_) | ApiError::Unavailable(_) => {
                 StatusCode::SERVICE_UNAVAILABLE
@@ -129,7 +134,14 @@ pub struct ErrorDetail {
 
 impl IntoResponse for ApiError {
     fn into_response(self) -> Response {
-        (self.status(), axum::Json(self.body())).into_response()
+        let mut r = (self.status(), axum::Json(self.body())).into_response();
+        if matches!(self, ApiError::Unauthorized(_)) {
+            r.headers_mut().insert(
+                axum::http::header::WWW_AUTHENTICATE,
+                axum::http::HeaderValue::from_static("Bearer realm=\"appeal\""),
+            );
+        }
+        r
     }
 }
 
@@ -148,6 +160,16 @@ pub enum SetupError {
     Speed(f64),
     #[error("publish rate {0} Hz is outside 10..=60 Hz")]
     PublishRate(f64),
+    #[error("the access token cannot be used: {0}")]
+    Token(String),
+    #[error(
+        "allowed origin `{0}` is not of the form scheme://host[:port] (e.g. http://robot.lan:8080)"
+    )]
+    Origin(String),
+    #[error(
+        "listening on {0} lets anyone on the network steer the robot: give an access token (appeal serve generates one)"
+    )]
+    NeedsToken(std::net::SocketAddr),
     #[error("cannot draw the map layers: {0}")]
     Picture(String),
     #[error("cannot listen on {addr}: {source}; is another server using the port? try --port 0")]

@@ -36,6 +36,7 @@
 //! .unwrap();
 //! ```
 
+pub mod access;
 mod app;
 pub mod assets;
 pub mod error;
@@ -46,8 +47,10 @@ pub mod protocol;
 mod server;
 mod sim;
 pub mod tasks;
+mod viewer;
 pub mod views;
 
+pub use access::{Access, generate_token};
 pub use error::{ApiError, SetupError};
 pub use options::{Limits, ServeOptions};
 pub use policy::{POLICY_CHOICES, PolicyContext, make_policy};
@@ -89,7 +92,12 @@ impl Server {
 
 /// Builds the world model and the simulated robot, starts the simulation thread, binds `addr`
 /// and serves the page. Call inside a Tokio runtime.
+///
+/// Refuses a non-loopback `addr` without an access token ([`Access::token`]).
 pub async fn start(options: ServeOptions, addr: SocketAddr) -> Result<Server, SetupError> {
+    if !addr.ip().is_loopback() && options.access.token.is_none() {
+        return Err(SetupError::NeedsToken(addr));
+    }
     let app = tokio::task::spawn_blocking(move || app::build(options))
         .await
         .map_err(|e| SetupError::Runtime(std::io::Error::other(e.to_string())))??;

@@ -1,12 +1,14 @@
 //! What `appeal serve` is started with, checked once before anything runs.
 
+use crate::access::Access;
 use appeal_agent::{AgentConfig, CostModel, ProjectionMode};
 use appeal_core::Pose2;
 use appeal_map::{Goal, OccupancyGrid};
 use appeal_sim::SimConfig;
 use std::sync::Arc;
+use std::time::Duration;
 
-/// Limits on what viewers may send and how many may watch.
+/// Limits on what viewers may send, how many may watch and how long they may stall.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Limits {
     /// Largest HTTP request body, bytes. Default 16 KiB (a command is well under 200 bytes).
@@ -15,8 +17,13 @@ pub struct Limits {
     pub message_bytes: usize,
     /// Largest WebSocket message at all; bigger ones close the connection. Default 1 MiB.
     pub hard_message_bytes: usize,
-    /// Most viewers connected at once. Default 64.
+    /// Most viewers connected at once. Default 128.
     pub max_viewers: usize,
+    /// Messages waiting to be written to one viewer; when full, new frames for that viewer are
+    /// dropped (and counted) so a slow viewer never holds anything up. Default 4.
+    pub viewer_queue: usize,
+    /// A viewer that accepts nothing for this long is disconnected. Default 10 s.
+    pub stall_timeout: Duration,
     /// Most tasks waiting in the queue. Default 100.
     pub max_queue: usize,
 }
@@ -27,7 +34,9 @@ impl Default for Limits {
             body_bytes: 16 * 1024,
             message_bytes: 16 * 1024,
             hard_message_bytes: 1024 * 1024,
-            max_viewers: 64,
+            max_viewers: 128,
+            viewer_queue: 4,
+            stall_timeout: Duration::from_secs(10),
             max_queue: 100,
         }
     }
@@ -64,6 +73,8 @@ pub struct ServeOptions {
     /// State messages per second to every viewer, 10..=60. Default 20.
     pub publish_hz: f64,
     pub limits: Limits,
+    /// The access token, read-only viewing and allowed origins. Default: open, for 127.0.0.1.
+    pub access: Access,
 }
 
 impl ServeOptions {
@@ -84,6 +95,7 @@ impl ServeOptions {
             paused: false,
             publish_hz: 20.0,
             limits: Limits::default(),
+            access: Access::default(),
         }
     }
 }

@@ -10,36 +10,35 @@
 //! | `POST /api/command` | one command ([`crate::protocol::Command`]) |
 //! | `POST /api/tasks` | `{"x", "y", "name"?}` or `{"goal"}`: add a task (201) |
 //! | `DELETE /api/tasks/{id}` | cancel a queued or running task |
+//! | `GET /api/stats` | viewers, frames queued and dropped, stalled viewers closed |
 //! | `GET /ws` | WebSocket: `state` and `plan` messages out, commands in |
 //!
-//! Every error is `{"error": {"code", "status", "message"}}` with a 4xx status (or, on the
+//! Before any handler, [`crate::access`] checks `Origin` (403) and, when the server has a token,
+//! the token (401): the page's own files are open, viewing needs it unless `public_view`,
+//! commands always. Every error is `{"error": {"code", "status", "message"}}` with a 4xx status (or, on the
 //! socket, `{"type": "error", "req", "code", "message"}`); nothing a viewer sends can stop the
-//! server or the robot's current task. POSTs must say `Content-Type: application/json` and
-//! WebSocket upgrades must come from this server's own page (or from no page at all), so another
-//! site open in the same browser cannot steer the robot.
+//! server or the robot's current task. POSTs must say `Content-Type: application/json`, so a
+//! plain HTML form of another site cannot post one either.
 
-use crate::app::{AppState, ViewerGuard};
+use crate::access::{Need, Rights};
+use crate::app::AppState;
 use crate::assets::{APP_JS, FAVICON_SVG, INDEX_HTML, STYLE_CSS};
 use crate::error::ApiError;
-use crate::protocol::{
-    Command, MAX_SPEED, MIN_SPEED, TaskRequest, check_name, parse_command, parse_socket_message,
-};
+use crate::protocol::{Command, MAX_SPEED, MIN_SPEED, TaskRequest, check_name, parse_command};
 use crate::sim::{Action, Request};
+use crate::viewer::viewer;
 use appeal_core::Vec2;
 use axum::body::Bytes;
 use axum::extract::rejection::BytesRejection;
+use axum::extract::ws::WebSocketUpgrade;
 use axum::extract::ws::rejection::WebSocketUpgradeRejection;
-use axum::extract::ws::{Message, Utf8Bytes, WebSocket, WebSocketUpgrade};
-use axum::extract::{DefaultBodyLimit, Path, State};
+use axum::extract::{DefaultBodyLimit, Extension, Path, State};
 use axum::http::{HeaderMap, HeaderValue, StatusCode, Uri, header};
+use axum::middleware::{self, Next};
 use axum::response::{IntoResponse, Response};
 use axum::routing::{delete, get, post};
 use axum::{Json, Router};
 use std::sync::Arc;
-use std::time::Duration;
-
-/// How long a viewer may take to accept one message before it is dropped.
-const SEND_TIMEOUT: Duration = Duration::from_secs(10);
 
 const CSP: &str = "default-src 'self'; img-src 'self'; style-src 'self'; script-src 'self'; connect-src 'self'; frame-ancestors 'none'";
 
@@ -66,11 +65,33 @@ pub(crate) fn router(app: Arc<AppState>) -> Router {
         .route("/api/command", post(command))
         .route("/api/tasks", post(add_task))
         .route("/api/tasks/{id}", delete(cancel_task))
+        .route("/api/stats", get(stats))
         .route("/ws", get(socket))
         .fallback(not_found)
         .method_not_allowed_fallback(|| async { ApiError::MethodNotAllowed })
         .layer(DefaultBodyLimit::max(body_limit))
+        .layer(middleware::from_fn_with_state(Arc::clone(&app), admit))
         .with_state(app)
+}
+
+/// Origin and token, before anything else (see [`crate::access`]); hands the rights on.
+async fn admit(
+    State(app): State<Arc<AppState>>,
+    mut req: axum::extract::Request,
+    next: Next,
+) -> Response {
+    let need = Need::of(req.method(), req.uri().path());
+    match app.access.admit(need, req.headers(), req.uri().query()) {
+        Ok(rights) => {
+            req.extensions_mut().insert(rights);
+            next.run(req).await
+        }
+        Err(e) => e.into_response(),
+    }
+}
+
+async fn stats(State(app): State<Arc<AppState>>) -> Response {
+    Json(app.stats.to_json(&app)).into_response()
 }
 
 fn headers(content_type: &'static str) -> [(header::HeaderName, HeaderValue); 4] {
@@ -165,27 +186,7 @@ fn json_body(
     if !is_json {
         return Err(ApiError::NotJson);
     }
-    check_origin(headers)?;
     Ok(body)
-}
-
-/// Refuses requests made by a page of another site: `Origin`, when a browser sends it, must name
-/// the host the request went to.
-fn check_origin(headers: &HeaderMap) -> Result<(), ApiError> {
-    let Some(origin) = headers.get(header::ORIGIN) else {
-        return Ok(());
-    };
-    let origin = origin.to_str().unwrap_or("");
-    let host = headers
-        .get(header::HOST)
-        .and_then(|h| h.to_str().ok())
-        .unwrap_or("");
-    let origin_host = origin.split_once("://").map_or("", |(_, h)| h);
-    if !host.is_empty() && origin_host.eq_ignore_ascii_case(host) {
-        Ok(())
-    } else {
-        Err(ApiError::Forbidden(crate::protocol::truncate(origin, 80)))
-    }
 }
 
 async fn command(
@@ -224,10 +225,8 @@ async fn add_task(
 
 async fn cancel_task(
     State(app): State<Arc<AppState>>,
-    headers: HeaderMap,
     Path(id): Path<String>,
 ) -> Result<Response, ApiError> {
-    check_origin(&headers)?;
     let id: u64 = id.parse().map_err(|_| {
         ApiError::BadField(format!(
             "task id `{}` is not a number",
@@ -276,12 +275,9 @@ pub(crate) async fn dispatch(
 
 async fn socket(
     State(app): State<Arc<AppState>>,
-    headers: HeaderMap,
+    Extension(rights): Extension<Rights>,
     upgrade: Result<WebSocketUpgrade, WebSocketUpgradeRejection>,
 ) -> Response {
-    if let Err(e) = check_origin(&headers) {
-        return e.into_response();
-    }
     let upgrade = match upgrade {
         Ok(u) => u,
         Err(e) => {
@@ -296,91 +292,5 @@ async fn socket(
     upgrade
         .max_message_size(hard)
         .max_frame_size(hard)
-        .on_upgrade(move |ws| viewer(app, ws, guard))
-}
-
-/// Sends one text message, or gives up on a viewer that does not read.
-async fn send(ws: &mut WebSocket, text: impl Into<Utf8Bytes>) -> bool {
-    matches!(
-        tokio::time::timeout(SEND_TIMEOUT, ws.send(Message::Text(text.into()))).await,
-        Ok(Ok(()))
-    )
-}
-
-fn socket_error(req: Option<u64>, e: &ApiError) -> String {
-    serde_json::json!({
-        "type": "error",
-        "req": req,
-        "code": e.code(),
-        "status": e.status().as_u16(),
-        "message": e.to_string(),
-    })
-    .to_string()
-}
-
-/// One viewer: the latest state (and plan, when it changed) whenever there is a new one, and the
-/// answers to its commands.
-async fn viewer(app: Arc<AppState>, mut ws: WebSocket, _guard: ViewerGuard) {
-    let mut frames = app.frames.clone();
-    frames.mark_changed();
-    let mut plan_rev = u64::MAX;
-    let hello = serde_json::json!({
-        "type": "hello",
-        "viewers": app.viewers.load(std::sync::atomic::Ordering::SeqCst),
-    });
-    if !send(&mut ws, hello.to_string()).await {
-        return;
-    }
-    loop {
-        tokio::select! {
-            changed = frames.changed() => {
-                if changed.is_err() {
-                    break;
-                }
-                let p = frames.borrow_and_update().clone();
-                if !p.state.is_empty() && !send(&mut ws, p.state.clone()).await {
-                    break;
-                }
-                if p.plan_rev != plan_rev && !p.plan.is_empty() {
-                    plan_rev = p.plan_rev;
-                    if !send(&mut ws, p.plan.clone()).await {
-                        break;
-                    }
-                }
-            }
-            msg = ws.recv() => {
-                let reply = match msg {
-                    None | Some(Err(_)) => break,
-                    Some(Ok(Message::Close(_))) => break,
-                    Some(Ok(Message::Ping(_) | Message::Pong(_))) => continue,
-                    Some(Ok(Message::Binary(_))) => socket_error(
-                        None,
-                        &ApiError::BadJson("binary messages are not commands; send JSON text".into()),
-                    ),
-                    Some(Ok(Message::Text(text))) => {
-                        if text.len() > app.limits.message_bytes {
-                            socket_error(None, &ApiError::TooLarge(app.limits.message_bytes))
-                        } else {
-                            let (req, cmd) = parse_socket_message(text.as_str());
-                            let tag = cmd.as_ref().map(|c| c.tag()).unwrap_or("");
-                            let result = match cmd {
-                                Ok(cmd) => dispatch(&app, cmd).await,
-                                Err(e) => Err(e),
-                            };
-                            match result {
-                                Ok(value) => serde_json::json!({
-                                    "type": "reply", "req": req, "cmd": tag, "ok": value,
-                                })
-                                .to_string(),
-                                Err(e) => socket_error(req, &e),
-                            }
-                        }
-                    }
-                };
-                if !send(&mut ws, reply).await {
-                    break;
-                }
-            }
-        }
-    }
+        .on_upgrade(move |ws| viewer(app, ws, rights.command, guard))
 }

@@ -4,9 +4,28 @@
 // WebSocket (/ws) that streams `state` messages (~20 Hz) and `plan` messages (when the HTN plan
 // changed). Commands go out as POST /api/command so every refusal comes back with an HTTP status
 // and a sentence, which is shown as it is. All text from the server is put in with textContent.
+// A server with an access token is opened as /?token=…: the page keeps the token for this tab
+// (sessionStorage), takes it out of the address bar, and sends it with every request (the
+// Authorization header; the query for the socket and the images, which cannot send headers).
 'use strict';
 (() => {
   const $ = (id) => document.getElementById(id);
+  const TOKEN = (() => {
+    const url = new URL(location.href);
+    const t = url.searchParams.get('token');
+    try {
+      if (t) {
+        sessionStorage.setItem('appeal-token', t);
+        url.searchParams.delete('token');
+        history.replaceState(null, '', url.pathname + url.search + url.hash);
+      }
+      return t || sessionStorage.getItem('appeal-token') || '';
+    } catch (e) {
+      return t || '';
+    }
+  })();
+  const auth = TOKEN ? { Authorization: `Bearer ${TOKEN}` } : {};
+  const withToken = (path) => (TOKEN ? `${path}?token=${encodeURIComponent(TOKEN)}` : path);
   const canvas = $('map');
   const ctx = canvas.getContext('2d');
 
@@ -109,7 +128,7 @@
     try {
       const r = await fetch('/api/command', {
         method: 'POST',
-        headers: { 'Content-Type': 'application/json' },
+        headers: { 'Content-Type': 'application/json', ...auth },
         body: JSON.stringify(body),
       });
       const j = await r.json().catch(() => null);
@@ -135,7 +154,7 @@
   // ---------- the socket
   function connect() {
     const proto = location.protocol === 'https:' ? 'wss' : 'ws';
-    const ws = new WebSocket(`${proto}://${location.host}/ws`);
+    const ws = new WebSocket(`${proto}://${location.host}${withToken('/ws')}`);
     S.socket = ws;
     ws.onopen = () => setConn(true);
     ws.onclose = () => { setConn(false); setTimeout(connect, 1000); };
@@ -146,6 +165,9 @@
       if (msg.type === 'state') onState(msg);
       else if (msg.type === 'plan') { S.plan = msg.plan; renderPlan(); }
       else if (msg.type === 'error') showError(msg);
+      else if (msg.type === 'hello' && !msg.can_command) {
+        $('connText').textContent = 'live · view only (no access token)';
+      }
     };
   }
   function setConn(on) {
@@ -690,8 +712,12 @@
     resize();
     let info;
     try {
-      const r = await fetch('/api/map');
+      const r = await fetch('/api/map', { headers: auth });
       info = await r.json();
+      if (!r.ok) {
+        showError((info && info.error) || { status: r.status, code: 'http', message: r.statusText });
+        return;
+      }
     } catch (e) {
       showError({ code: 'network', message: `cannot load the map: ${e.message}` });
       return;
@@ -722,8 +748,8 @@
       seg.append(row);
     }
     S.img.occ.onload = S.img.seg.onload = () => { S.dirty = true; };
-    S.img.occ.src = '/map.png';
-    S.img.seg.src = '/segmentation.png';
+    S.img.occ.src = withToken('/map.png');
+    S.img.seg.src = withToken('/segmentation.png');
     fit();
     connect();
     requestAnimationFrame(draw);
