@@ -95,6 +95,22 @@ pub enum Projection {
 }
 
 pub fn run(args: ServeArgs) -> anyhow::Result<()> {
+    // The token first: a bad one is refused before the world model is built.
+    let from_env = std::env::var("APPEAL_TOKEN").ok().filter(|t| !t.is_empty());
+    let token = match args.token.clone().or(from_env) {
+        Some(t) => Some(t),
+        None if !args.bind.is_loopback() => Some(appeal_web::generate_token()?),
+        None => None,
+    };
+    let query = token
+        .as_ref()
+        .map_or_else(String::new, |t| format!("?token={t}"));
+    let access = appeal_web::Access {
+        token,
+        public_view: args.public_view,
+        allowed_origins: args.allow_origin.clone(),
+    };
+    access.check()?;
     let (grid, goals, map_name) = match &args.map {
         Some(path) => {
             let map =
@@ -158,21 +174,7 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
     options.publish_hz = args.publish_hz;
     options.limits.max_viewers = args.max_viewers;
     let addr = SocketAddr::new(args.bind, args.port);
-    let from_env = std::env::var("APPEAL_TOKEN").ok().filter(|t| !t.is_empty());
-    let token = match args.token.or(from_env) {
-        Some(t) => Some(t),
-        None if !args.bind.is_loopback() => Some(appeal_web::generate_token()?),
-        None => None,
-    };
-    let query = token
-        .as_ref()
-        .map_or_else(String::new, |t| format!("?token={t}"));
-    options.access = appeal_web::Access {
-        token,
-        public_view: args.public_view,
-        allowed_origins: args.allow_origin,
-    };
-    options.access.check()?;
+    options.access = access;
     println!("building the world model (segmentation, cost map) …");
     appeal_web::serve_blocking(options, addr, |addr| {
         println!("appeal serve: open http://{addr}/{query}  (Ctrl-C stops)");
