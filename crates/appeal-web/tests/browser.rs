@@ -251,3 +251,67 @@ async fn a_click_on_the_map_sends_the_robot_and_the_page_shows_it_done() {
     b.close().await;
     server.shutdown().await.unwrap();
 }
+
+/// With an access token: the page opened as `/?token=…` keeps the token, takes it out of the
+/// address bar and steers; the same page without it (read-only viewing allowed) watches and
+/// shows the server's 401 when asked to steer.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_page_takes_its_token_from_the_url_and_without_it_only_watches() {
+    let Some(exe) = cdp::find_chromium() else {
+        if std::env::var_os("APPEAL_REQUIRE_BROWSER").is_some_and(|v| v == "1") {
+            panic!("APPEAL_REQUIRE_BROWSER=1 but no chromium on the PATH");
+        }
+        eprintln!("skipping the browser test: no chromium on the PATH");
+        return;
+    };
+    let token = "browser-token-0123456789abcdef";
+    let mut options = common::floor_options();
+    options.access.token = Some(token.into());
+    options.access.public_view = true;
+    let server = common::serve(options).await;
+    let addr = server.addr();
+    let mut b = cdp::Browser::launch(&exe, WIDTH, HEIGHT)
+        .await
+        .expect("Chromium starts");
+    let ready = "!!(window.appeal && window.appeal.ready && window.appeal.state())";
+    let wait = Duration::from_secs(60);
+    b.open(&format!("{}?token={token}", server.url()), WIDTH, HEIGHT)
+        .await
+        .expect("the page opens");
+    b.wait_until(ready, wait, "the page with its token")
+        .await
+        .unwrap();
+    assert_eq!(b.eval("location.search").await.unwrap(), "");
+    let click_pause = "document.getElementById('pause').click(), true";
+    b.eval(click_pause).await.unwrap();
+    b.wait_until("window.appeal.state().paused === true", wait, "the pause")
+        .await
+        .unwrap();
+    assert_eq!(common::state(addr).await["paused"], true);
+
+    // The same page without the token: it watches, says so, and cannot resume.
+    b.eval("sessionStorage.clear(), location.reload(), true")
+        .await
+        .unwrap();
+    b.wait_until(ready, wait, "the page without its token")
+        .await
+        .unwrap();
+    b.wait_until(
+        "document.getElementById('connText').textContent.includes('view only')",
+        wait,
+        "the page to say it only watches",
+    )
+    .await
+    .unwrap();
+    b.eval(click_pause).await.unwrap();
+    b.wait_until(
+        "[...document.querySelectorAll('#errors .err')].some(e => e.textContent.includes('401'))",
+        wait,
+        "the page to show the server's 401",
+    )
+    .await
+    .unwrap();
+    assert_eq!(common::state(addr).await["paused"], true);
+    b.close().await;
+    server.shutdown().await.unwrap();
+}
