@@ -11,8 +11,10 @@
 //! Reports state frames per second each viewer received (min, median, max), the CPU of the
 //! server's threads (`/proc/self/task/*/stat`; 100 % = one core) and of the client threads, the
 //! simulation speed (robot seconds per wall second) in both phases and their ratio, and the
-//! server's count of dropped frames and stalled viewers. Traffic stays on loopback; the run ends
-//! by itself.
+//! server's count of dropped frames and stalled viewers. The stalled viewer's frames are dropped
+//! once the kernel's socket buffers to it are full (with a 4 MiB send buffer, after some 20 s at
+//! 20 Hz), and it is disconnected 10 s later: give SECONDS ≥ 30 to see both. Traffic stays on
+//! loopback; the run ends by itself.
 
 use futures_util::StreamExt;
 use std::net::SocketAddr;
@@ -102,21 +104,34 @@ async fn keep_busy(addr: SocketAddr, goals: Vec<String>, stop: Arc<AtomicBool>) 
     }
 }
 
-/// Robot seconds per wall second, and CPU (server, others) in cores, over `seconds`.
-async fn measure(addr: SocketAddr, seconds: u64) -> (f64, f64, f64, f64) {
-    let robot = |s: serde_json::Value| s["time"].as_f64().expect("state time");
+/// Over `seconds`: robot seconds per wall second, frames published per second, the CPU of the
+/// server and of the other threads (cores), and the wall time.
+struct Phase {
+    speed: f64,
+    published: f64,
+    server_cpu: f64,
+    client_cpu: f64,
+    wall: f64,
+}
+
+async fn measure(addr: SocketAddr, seconds: u64) -> Phase {
+    let at = |s: serde_json::Value| {
+        let t = s["time"].as_f64().expect("state time");
+        (t, s["seq"].as_f64().expect("state seq"))
+    };
     let (c0, t0) = (cpu_ticks(), Instant::now());
-    let r0 = robot(request(addr, "GET", "/api/state", "").await);
+    let (r0, q0) = at(request(addr, "GET", "/api/state", "").await);
     tokio::time::sleep(Duration::from_secs(seconds)).await;
-    let r1 = robot(request(addr, "GET", "/api/state", "").await);
+    let (r1, q1) = at(request(addr, "GET", "/api/state", "").await);
     let (c1, wall) = (cpu_ticks(), t0.elapsed().as_secs_f64());
     let ticks = 100.0 * wall; // USER_HZ
-    (
-        (r1 - r0) / wall,
-        (c1.0 - c0.0) as f64 / ticks,
-        (c1.1 - c0.1) as f64 / ticks,
+    Phase {
+        speed: (r1 - r0) / wall,
+        published: (q1 - q0) / wall,
+        server_cpu: (c1.0 - c0.0) as f64 / ticks,
+        client_cpu: (c1.1 - c0.1) as f64 / ticks,
         wall,
-    )
+    }
 }
 
 #[tokio::main(flavor = "multi_thread", worker_threads = 2)]
@@ -139,7 +154,7 @@ async fn main() {
     tokio::spawn(keep_busy(addr, goals, Arc::clone(&stop)));
     tokio::time::sleep(Duration::from_secs(2)).await;
 
-    let (speed0, cpu0, other0, wall0) = measure(addr, seconds).await;
+    let idle = measure(addr, seconds).await;
 
     let url = format!("ws://{addr}/ws?token={TOKEN}");
     let sock = tokio::net::TcpSocket::new_v4().unwrap();
@@ -149,12 +164,13 @@ async fn main() {
         .await
         .expect("the stalled viewer connects");
     let counts: Arc<Vec<AtomicU64>> = Arc::new((0..viewers).map(|_| AtomicU64::new(0)).collect());
+    let bytes = Arc::new(AtomicU64::new(0));
     let mut tasks = Vec::new();
     for i in 0..viewers {
         let (mut ws, _) = tokio_tungstenite::connect_async(url.as_str())
             .await
             .expect("viewer connects");
-        let (counts, stop) = (Arc::clone(&counts), Arc::clone(&stop));
+        let (counts, stop, bytes) = (Arc::clone(&counts), Arc::clone(&stop), Arc::clone(&bytes));
         tasks.push(tokio::spawn(async move {
             while !stop.load(Ordering::Relaxed) {
                 let Ok(Some(Ok(msg))) =
@@ -162,48 +178,58 @@ async fn main() {
                 else {
                     continue;
                 };
-                if msg
-                    .to_text()
-                    .is_ok_and(|t| t.starts_with("{\"type\":\"state\""))
+                if let Ok(t) = msg.to_text()
+                    && t.starts_with("{\"type\":\"state\"")
                 {
                     counts[i].fetch_add(1, Ordering::Relaxed);
+                    bytes.fetch_add(t.len() as u64, Ordering::Relaxed);
                 }
             }
         }));
     }
     tokio::time::sleep(Duration::from_secs(1)).await;
     let before: Vec<u64> = counts.iter().map(|c| c.load(Ordering::Relaxed)).collect();
-    let (speed1, cpu1, other1, wall1) = measure(addr, seconds).await;
+    let busy = measure(addr, seconds).await;
     let mut rates: Vec<f64> = counts
         .iter()
         .zip(&before)
-        .map(|(c, b)| (c.load(Ordering::Relaxed) - b) as f64 / wall1)
+        .map(|(c, b)| (c.load(Ordering::Relaxed) - b) as f64 / busy.wall)
         .collect();
     stop.store(true, Ordering::Relaxed);
     for t in tasks {
         let _ = t.await;
     }
     let stats = request(addr, "GET", "/api/stats", "").await;
+    let frames: u64 = counts.iter().map(|c| c.load(Ordering::Relaxed)).sum();
     rates.sort_by(f64::total_cmp);
     let (min, med, max) = (rates[0], rates[rates.len() / 2], rates[rates.len() - 1]);
     println!("asked speed {speed} ×, publish 20 Hz, {seconds} s per phase");
-    println!(
-        "0 viewers:   {speed0:.2} robot s / wall s; server CPU {:.0} %, client CPU {:.0} % ({wall0:.1} s)",
-        cpu0 * 100.0,
-        other0 * 100.0
-    );
-    println!(
-        "{viewers} viewers + 1 stalled: {speed1:.2} robot s / wall s; server CPU {:.0} %, client CPU {:.0} % ({wall1:.1} s)",
-        cpu1 * 100.0,
-        other1 * 100.0
-    );
+    for (what, p) in [
+        ("0 viewers".to_owned(), &idle),
+        (format!("{viewers} viewers + 1 stalled"), &busy),
+    ] {
+        println!(
+            "{what}: {:.2} robot s / wall s, {:.1} frames published / s; server CPU {:.0} %, client CPU {:.0} % ({:.1} s)",
+            p.speed,
+            p.published,
+            p.server_cpu * 100.0,
+            p.client_cpu * 100.0,
+            p.wall
+        );
+    }
     println!(
         "simulation speed kept: {:.3} (with / without viewers)",
-        speed1 / speed0
+        busy.speed / idle.speed
     );
-    println!("state frames per viewer per second: min {min:.1}, median {med:.1}, max {max:.1}");
     println!(
-        "server: {} frames queued, {} dropped, {} stalled viewers closed",
-        stats["frames_queued"], stats["frames_dropped"], stats["stalled_viewers_closed"]
+        "state frames per viewer per second: min {min:.1}, median {med:.1}, max {max:.1}; {:.1} KiB per frame",
+        bytes.load(Ordering::Relaxed) as f64 / frames.max(1) as f64 / 1024.0
+    );
+    println!(
+        "server: {} frames queued, {} dropped (queue full), {} skipped (viewer task late), {} stalled viewers closed",
+        stats["frames_queued"],
+        stats["frames_dropped"],
+        stats["frames_skipped"],
+        stats["stalled_viewers_closed"]
     );
 }

@@ -12,6 +12,7 @@
 //! - [`make_policy`]: expansion policies by name (`default`, `random`, `coded`, `proj`, `proj:K`).
 //! - [`protocol`]: the commands viewers send; [`views`], [`plan_view`]: what they are sent.
 //! - `server`: the endpoints (see its table); `sim`: the simulation thread.
+//! - [`access`]: who may watch and steer — the access token ([`Access`]) and the Origin check.
 //!
 //! # How it runs
 //!
@@ -20,8 +21,10 @@
 //! estimated), laser scan, people and boxes, the task queue with predicted, elapsed and actual
 //! times, the latest MDPgoto expansion with its optimal path, candidates and projection — and a
 //! plan message whenever the HTN plan changed, and hands them to all viewers at once through a
-//! `watch` channel. Commands from any viewer are checked in the async handlers (goals are planned
-//! to there, off the simulation thread) and then applied between two control steps.
+//! `watch` channel; each viewer has a small queue of its own, and a frame that finds it full is
+//! dropped for that viewer alone (`viewer`), so a slow viewer never slows the robot. Commands
+//! from any viewer are checked in the async handlers (goals are planned to there, off the
+//! simulation thread) and then applied between two control steps.
 //!
 //! ```no_run
 //! use appeal_map::{OfficeParams, generate_office};

@@ -60,6 +60,8 @@ pub struct Published {
     pub state: Utf8Bytes,
     pub plan: Utf8Bytes,
     pub plan_rev: u64,
+    /// The state message's `seq`, so viewers can count the frames they skipped.
+    pub seq: u64,
     /// The pose estimate, for checking new goals from where the robot is.
     pub estimate: Pose2,
 }
@@ -461,6 +463,7 @@ impl SimLoop {
             state: state.into(),
             plan: self.plan_json.clone(),
             plan_rev: self.plan_rev,
+            seq: self.seq,
             estimate,
         };
         // No receivers is fine: nobody is watching yet.

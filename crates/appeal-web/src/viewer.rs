@@ -25,6 +25,9 @@ pub(crate) struct Stats {
     pub frames_queued: AtomicU64,
     /// State messages not sent to a viewer because its queue was full.
     pub frames_dropped: AtomicU64,
+    /// State messages a viewer's task never saw: published twice before it woke up (the `watch`
+    /// channel keeps only the latest).
+    pub frames_skipped: AtomicU64,
     /// Viewers disconnected because they accepted nothing for the stall timeout.
     pub stalled_closed: AtomicU64,
 }
@@ -37,6 +40,7 @@ impl Stats {
             "viewer_queue": app.limits.viewer_queue,
             "frames_queued": self.frames_queued.load(Ordering::Relaxed),
             "frames_dropped": self.frames_dropped.load(Ordering::Relaxed),
+            "frames_skipped": self.frames_skipped.load(Ordering::Relaxed),
             "stalled_viewers_closed": self.stalled_closed.load(Ordering::Relaxed),
         })
     }
@@ -98,6 +102,7 @@ pub(crate) async fn viewer(
     let mut frames = app.frames.clone();
     frames.mark_changed();
     let mut plan_rev = u64::MAX;
+    let mut last_seq = 0;
     let hello = serde_json::json!({
         "type": "hello",
         "viewers": app.viewers.load(Ordering::SeqCst),
@@ -113,6 +118,10 @@ pub(crate) async fn viewer(
                     break;
                 }
                 let p = frames.borrow_and_update().clone();
+                if last_seq != 0 && p.seq > last_seq + 1 {
+                    app.stats.frames_skipped.fetch_add(p.seq - last_seq - 1, Ordering::Relaxed);
+                }
+                last_seq = p.seq;
                 if !p.state.is_empty() {
                     match offer(&outbox, p.state.clone()) {
                         None => break,

@@ -213,7 +213,8 @@ async fn other_sites_pages_are_refused_with_403() {
     )
     .await;
     assert_eq!(r.status, 200, "{}", r.text());
-    assert_eq!(state(addr).await["paused"], true);
+    // The pause shows in the next published state.
+    wait_for(addr, T, "the pause", |s| s["paused"] == true).await;
     server.shutdown().await.unwrap();
 }
 
