@@ -19,6 +19,7 @@ fn help_explains_the_access_options() {
         "--public-view",
         "--allow-origin",
         "--max-viewers",
+        "--max-queue",
         "401",
     ] {
         assert!(help.contains(needle), "help lacks {needle}:\n{help}");

@@ -59,8 +59,11 @@ pub struct ServeArgs {
     #[arg(long, value_name = "ORIGIN")]
     pub allow_origin: Vec<String>,
     /// Most viewers connected at once; more get 503.
-    #[arg(long, default_value_t = 128, value_name = "N")]
-    pub max_viewers: usize,
+    #[arg(long, default_value_t = 128, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=10_000))]
+    pub max_viewers: u64,
+    /// Most tasks waiting in the queue; a task beyond it gets 409 (queue_full).
+    #[arg(long, default_value_t = 100, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=10_000))]
+    pub max_queue: u64,
     /// Seed of the simulator's noise, boxes and people, and of RANDOM.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -172,7 +175,8 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
     options.speed = args.speed;
     options.paused = args.paused;
     options.publish_hz = args.publish_hz;
-    options.limits.max_viewers = args.max_viewers;
+    options.limits.max_viewers = args.max_viewers as usize;
+    options.limits.max_queue = args.max_queue as usize;
     let addr = SocketAddr::new(args.bind, args.port);
     options.access = access;
     println!("building the world model (segmentation, cost map) …");
