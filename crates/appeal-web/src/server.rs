@@ -10,14 +10,14 @@
 //! | `POST /api/command` | one command ([`crate::protocol::Command`]) |
 //! | `POST /api/tasks` | `{"x", "y", "name"?}` or `{"goal"}`: add a task (201) |
 //! | `DELETE /api/tasks/{id}` | cancel a queued or running task |
-//! | `GET /api/stats` | viewers, frames queued and dropped, stalled viewers closed |
+//! | `GET /api/stats` | viewers; frames queued, dropped, skipped; stalled viewers closed |
 //! | `GET /ws` | WebSocket: `state` and `plan` messages out, commands in |
 //!
 //! Before any handler, [`crate::access`] checks `Origin` (403) and, when the server has a token,
 //! the token (401): the page's own files are open, viewing needs it unless `public_view`,
-//! commands always. Every error is `{"error": {"code", "status", "message"}}` with a 4xx status (or, on the
-//! socket, `{"type": "error", "req", "code", "message"}`); nothing a viewer sends can stop the
-//! server or the robot's current task. POSTs must say `Content-Type: application/json`, so a
+//! commands always. Every error is `{"error": {"code", "status", "message"}}` with a 4xx status
+//! (or, on the socket, `{"type": "error", "req", "code", "message"}`); nothing a viewer sends can
+//! stop the server or the robot's current task. POSTs must say `Content-Type: application/json`, so a
 //! plain HTML form of another site cannot post one either.
 
 use crate::access::{Need, Rights};
