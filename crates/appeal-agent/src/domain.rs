@@ -143,13 +143,7 @@ impl NavDomain<'_> {
             Ok(p) => p,
             Err(_) => return Expansion::Fail(Failure::NoPath),
         };
-        let cands = candidates(
-            &config.expansions,
-            config.approach_precision,
-            config.goal_tolerance,
-            &path,
-            goal,
-        );
+        let cands = candidates(config, &path, goal);
         let mut choice = None;
         if attempt == 0 {
             let situation = Situation {

@@ -12,6 +12,7 @@
 //! a [`Choice`]. The remaining expansions become the alternatives tried, nearest distance first,
 //! if the chosen one fails.
 
+use crate::config::AgentConfig;
 use crate::world::World;
 use appeal_core::{Pose2, Vec2};
 use appeal_mdp::{Path, Policy};
@@ -203,41 +204,103 @@ impl ExpansionPolicy for RandomPolicy {
     }
 }
 
-/// The candidates of every configured expansion on `path` (from the pose to `goal`).
-pub fn candidates(
-    expansions: &[f64],
-    approach_precision: f64,
-    goal_tolerance: f64,
+/// The candidates of every configured expansion on `path` (from the robot's pose to `goal`):
+/// [`candidate`] from the start of the path.
+pub fn candidates(config: &AgentConfig, path: &Path, goal: Vec2) -> Vec<Candidate> {
+    (0..config.expansions.len())
+        .map(|index| candidate(config, path, goal, 0.0, index))
+        .collect()
+}
+
+/// Expansion `index` from arc length `s0` of `path`: its target T `expansions[index]` ahead (the
+/// goal when the path ends sooner) and its projected end point P.
+///
+/// The one definition of an ApproachPoint: MDPgoto expands it from the robot (`s0 = 0`) and plan
+/// projection scores it from every projected state, so what projection scores is, by
+/// construction, what executes.
+pub fn candidate(
+    config: &AgentConfig,
     path: &Path,
     goal: Vec2,
-) -> Vec<Candidate> {
+    s0: f64,
+    index: usize,
+) -> Candidate {
     let length = path.length();
-    expansions
-        .iter()
-        .enumerate()
-        .map(|(index, &distance)| {
-            let reaches_goal = distance >= length;
-            let (target, precision, s_target) = if reaches_goal {
-                (goal, goal_tolerance, length)
-            } else {
-                let t = path.point_at(distance).unwrap_or(goal);
-                (t, approach_precision, distance)
-            };
-            let s_end = path
-                .first_within(target, precision)
-                .unwrap_or(s_target)
-                .min(s_target);
-            Candidate {
-                index,
-                distance,
-                target,
-                precision,
-                s_target,
-                s_end,
-                reaches_goal,
+    let distance = config.expansions[index];
+    let reaches_goal = s0 + distance >= length;
+    let (target, precision, s_target) = if reaches_goal {
+        (goal, config.goal_tolerance, length)
+    } else {
+        let t = path.point_at(s0 + distance).unwrap_or(goal);
+        (t, config.approach_precision, s0 + distance)
+    };
+    let s_end = first_within_from(path, s0, target, precision)
+        .unwrap_or(s_target)
+        .min(s_target);
+    Candidate {
+        index,
+        distance,
+        target,
+        precision,
+        s_target,
+        s_end,
+        reaches_goal,
+    }
+}
+
+impl Candidate {
+    /// The projected state after this ApproachPoint: the end point P and the heading facing T
+    /// (along the path where P is T), in `atan2`'s range.
+    pub fn end_state(&self, path: &Path) -> (Vec2, f64) {
+        let end = path.point_at(self.s_end).unwrap_or(self.target);
+        let theta = if self.target.distance(end) > 1e-6 {
+            (self.target - end).angle()
+        } else {
+            path.heading_at(self.s_end)
+        };
+        (end, theta)
+    }
+}
+
+/// The first arc length at or after `s0` at which `path` is within `d` of `target`
+/// ([`Path::first_within`] from `s0` on).
+fn first_within_from(path: &Path, s0: f64, target: Vec2, d: f64) -> Option<f64> {
+    let pts = path.points();
+    let arc = path.arc_lengths();
+    if pts.is_empty() || d.is_nan() || d < 0.0 {
+        return None;
+    }
+    let start = path.point_at(s0)?;
+    if start.distance(target) <= d {
+        return Some(s0);
+    }
+    // The segment containing s0.
+    let mut i = arc.partition_point(|&s| s <= s0).saturating_sub(1);
+    let mut a = start;
+    let mut sa = s0;
+    while i + 1 < pts.len() {
+        let b = pts[i + 1];
+        let ab = b - a;
+        let len = ab.norm();
+        if len > 0.0 {
+            // |a + u·t̂ − target|² = d², smallest root u in [0, len].
+            let dir = ab * (1.0 / len);
+            let w = a - target;
+            let bq = w.dot(dir);
+            let cq = w.norm_squared() - d * d;
+            let disc = bq * bq - cq;
+            if disc >= 0.0 {
+                let u = if cq <= 0.0 { 0.0 } else { -bq - disc.sqrt() };
+                if (0.0..=len).contains(&u) {
+                    return Some(sa + u);
+                }
             }
-        })
-        .collect()
+        }
+        sa = arc[i + 1];
+        a = b;
+        i += 1;
+    }
+    None
 }
 
 #[cfg(test)]
@@ -254,7 +317,13 @@ mod tests {
     #[test]
     fn candidates_on_a_straight_path() {
         let path = Path::from_points(vec![Vec2::new(0.0, 0.0), Vec2::new(3.0, 0.0)]);
-        let c = candidates(&[1.0, 2.0, 4.0], 0.3, 0.2, &path, Vec2::new(3.0, 0.0));
+        let config = AgentConfig {
+            expansions: vec![1.0, 2.0, 4.0],
+            approach_precision: 0.3,
+            goal_tolerance: 0.2,
+            ..AgentConfig::default()
+        };
+        let c = candidates(&config, &path, Vec2::new(3.0, 0.0));
         assert_eq!(c.len(), 3);
         assert!((c[0].target.x - 1.0).abs() < 1e-12 && (c[0].s_end - 0.7).abs() < 1e-9);
         assert!((c[1].s_end - 1.7).abs() < 1e-9);

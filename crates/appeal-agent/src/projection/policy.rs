@@ -140,7 +140,7 @@ impl ProjectionPolicy {
         };
         // Project the next decision from where this ApproachPoint is predicted to end.
         if let Some(c) = s.candidates.get(choice.index).filter(|c| !c.reaches_goal) {
-            let end = s.path.point_at(c.s_end).unwrap_or(c.target);
+            let (_, theta0) = c.end_state(s.path);
             let id = self.next_id;
             self.next_id += 1;
             worker.submit(Request {
@@ -148,7 +148,7 @@ impl ProjectionPolicy {
                 path: s.path.clone(),
                 goal: s.goal,
                 s0: c.s_end,
-                theta0: (c.target - end).angle(),
+                theta0,
                 params: self.params,
             });
             self.pending = Some(id);

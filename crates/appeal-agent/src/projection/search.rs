@@ -1,6 +1,8 @@
 //! The projection search itself: A* over projected states on the optimal path.
 
+use crate::config::AgentConfig;
 use crate::cost_model::CostModel;
+use crate::expansion::candidate;
 use crate::features::PathIndex;
 use crate::world::World;
 use appeal_core::{Pose2, Vec2};
@@ -106,10 +108,8 @@ struct Step {
 struct Searcher<'a, 'p> {
     p: &'p ProjectionProblem<'a>,
     index: PathIndex<'a>,
-    expansions: &'p [f64],
+    config: &'p AgentConfig,
     default_index: usize,
-    precision: f64,
-    goal_tolerance: f64,
     v_max: f64,
     length: f64,
     expanded: Cell<usize>,
@@ -141,7 +141,7 @@ impl Searcher<'_, '_> {
     fn allowed(&self, depth: u32) -> std::ops::Range<usize> {
         match self.p.params.horizon {
             Some(k) if depth >= k => self.default_index..self.default_index + 1,
-            _ => 0..self.expansions.len(),
+            _ => 0..self.config.expansions.len(),
         }
     }
 
@@ -155,36 +155,18 @@ impl Searcher<'_, '_> {
             return Vec::new();
         };
         let start = Pose2::new(here.x, here.y, x.theta);
-        let mut out = Vec::with_capacity(self.expansions.len());
+        let mut out = Vec::with_capacity(self.config.expansions.len());
         for index in self.allowed(x.depth) {
-            let d = self.expansions[index];
-            let reaches_goal = x.s + d >= self.length;
-            let (target, precision, s_target) = if reaches_goal {
-                (self.p.goal, self.goal_tolerance, self.length)
-            } else {
-                (
-                    path.point_at(x.s + d).unwrap_or(self.p.goal),
-                    self.precision,
-                    x.s + d,
-                )
-            };
-            let s_end = first_within_from(path, x.s, target, precision)
-                .unwrap_or(s_target)
-                .min(s_target);
-            if s_end <= x.s + 1e-6 && !reaches_goal {
+            let c = candidate(self.config, path, self.p.goal, x.s, index);
+            if c.s_end <= x.s + 1e-6 && !c.reaches_goal {
                 continue; // no progress: already within d of that target
             }
-            let end = path.point_at(s_end).unwrap_or(target);
-            let features = self.index.features(start, x.s, s_end);
-            let seconds = self.p.model.predict(&features, d, self.v_max);
-            let theta = if target.distance(end) > 1e-6 {
-                (target - end).angle()
-            } else {
-                path.heading_at(s_end)
-            };
+            let (end, theta) = c.end_state(path);
+            let features = self.index.features(start, x.s, c.s_end);
+            let seconds = self.p.model.predict(&features, c.distance, self.v_max);
             out.push(Step {
                 index,
-                to: self.state(s_end, theta, x.depth + 1, reaches_goal),
+                to: self.state(c.s_end, theta, x.depth + 1, c.reaches_goal),
                 micros: (seconds * 1e6).round() as u64,
                 seconds,
                 end,
@@ -197,7 +179,7 @@ impl Searcher<'_, '_> {
         if x.at_goal {
             return 0;
         }
-        let rest = (self.length - self.goal_tolerance - x.s).max(0.0);
+        let rest = (self.length - self.config.goal_tolerance - x.s).max(0.0);
         // Rounded down so it stays admissible against rounded step costs.
         (rest / self.v_max * 1e6).floor() as u64
     }
@@ -226,45 +208,6 @@ impl Searcher<'_, '_> {
     }
 }
 
-/// The first arc length at or after `s0` at which `path` is within `d` of `target`.
-pub(crate) fn first_within_from(path: &Path, s0: f64, target: Vec2, d: f64) -> Option<f64> {
-    let pts = path.points();
-    let arc = path.arc_lengths();
-    if pts.is_empty() || d.is_nan() || d < 0.0 {
-        return None;
-    }
-    let start = path.point_at(s0)?;
-    if start.distance(target) <= d {
-        return Some(s0);
-    }
-    // The segment containing s0.
-    let mut i = arc.partition_point(|&s| s <= s0).saturating_sub(1);
-    let mut a = start;
-    let mut sa = s0;
-    while i + 1 < pts.len() {
-        let b = pts[i + 1];
-        let ab = b - a;
-        let len = ab.norm();
-        if len > 0.0 {
-            let dir = ab * (1.0 / len);
-            let w = a - target;
-            let bq = w.dot(dir);
-            let cq = w.norm_squared() - d * d;
-            let disc = bq * bq - cq;
-            if disc >= 0.0 {
-                let u = if cq <= 0.0 { 0.0 } else { -bq - disc.sqrt() };
-                if (0.0..=len).contains(&u) {
-                    return Some(sa + u);
-                }
-            }
-        }
-        sa = arc[i + 1];
-        a = b;
-        i += 1;
-    }
-    None
-}
-
 /// Searches for the cheapest sequence of ApproachPoints to the goal. `None` when the path is
 /// empty or the search found no way (it always finds one when the default expansion makes
 /// progress).
@@ -274,10 +217,8 @@ pub fn project(problem: &ProjectionProblem<'_>) -> Option<ProjectionResult> {
     let searcher = Searcher {
         p: problem,
         index: PathIndex::new(problem.world, problem.path),
-        expansions: &config.expansions,
+        config,
         default_index: config.default_index(),
-        precision: config.approach_precision,
-        goal_tolerance: config.goal_tolerance,
         v_max: behaviour.config().dwa.max_speed,
         length: problem.path.length(),
         expanded: Cell::new(0),
