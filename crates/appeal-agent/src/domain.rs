@@ -111,10 +111,12 @@ pub struct ExpansionRecord {
 /// The navigation domain for one MDPgoto task, borrowed for one call of the HTN executor.
 pub(crate) struct NavDomain<'a> {
     pub world: &'a World,
-    pub policy: &'a Policy,
+    /// The MDP navigation policy of the task's goal.
+    pub nav_policy: &'a Policy,
     pub pose: Pose2,
     pub speed: f64,
-    pub expansion_policy: &'a mut dyn ExpansionPolicy,
+    /// Chooses which of MDPgoto's expansions comes first.
+    pub expansion: &'a mut dyn ExpansionPolicy,
     /// Per MDPgoto node, the order of its expansions (fixed by the policy at attempt 0).
     pub orders: &'a mut HashMap<NodeId, Vec<usize>>,
     /// The latest MDPgoto expansion.
@@ -139,7 +141,7 @@ impl NavDomain<'_> {
         if here.distance(goal) <= config.goal_tolerance {
             return Method::new("arrived", Vec::new()).into();
         }
-        let path = match self.policy.path_from_standing(here, STANDING_SNAP) {
+        let path = match self.nav_policy.path_from_standing(here, STANDING_SNAP) {
             Ok(p) => p,
             Err(_) => return Expansion::Fail(Failure::NoPath),
         };
@@ -148,7 +150,7 @@ impl NavDomain<'_> {
         if attempt == 0 {
             let situation = Situation {
                 world: self.world,
-                policy: self.policy,
+                nav_policy: self.nav_policy,
                 goal,
                 pose: self.pose,
                 speed: self.speed,
@@ -156,7 +158,7 @@ impl NavDomain<'_> {
                 candidates: &cands,
                 now: ctx.now,
             };
-            let c = self.expansion_policy.choose(&situation);
+            let c = self.expansion.choose(&situation);
             let first = c.index.min(cands.len() - 1);
             self.orders
                 .insert(ctx.id, attempt_order(first, cands.len()));
@@ -199,7 +201,7 @@ impl NavDomain<'_> {
     /// Whether the policy's path from the robot still passes within [`OFF_THE_WAY`] of `target`.
     fn on_the_way(&self, target: Vec2) -> bool {
         let Ok(path) = self
-            .policy
+            .nav_policy
             .path_from_standing(self.pose.position(), STANDING_SNAP)
         else {
             return false;

@@ -9,12 +9,14 @@
 //!
 //! Sans-IO: it never touches the robot. The run loop ([`crate::run()`]) feeds it.
 
+use crate::config::ConfigError;
 use crate::domain::{Classifier, ExpansionRecord, NavDomain, NavTask};
 use crate::expansion::ExpansionPolicy;
 use crate::localizer::Localizer;
 use crate::log::{
     APPROACH_LOG_FORMAT, APPROACH_LOG_VERSION, ApproachRecord, TaskOutcome, TaskReport,
 };
+use crate::replan::{self, Route};
 use crate::world::World;
 use crate::world_model::WorldModel;
 use appeal_behaviour::{
@@ -22,11 +24,11 @@ use appeal_behaviour::{
 };
 use appeal_core::{Failure, Observation, Pose2, Twist, Vec2};
 use appeal_htn::{NodeId, Outcome, Plan, Step};
-use appeal_map::Cell;
-use appeal_mdp::Policy;
-use std::collections::{HashMap, HashSet, VecDeque};
+use std::collections::{HashMap, VecDeque};
 use std::sync::Arc;
-use std::time::Duration;
+use std::time::{Duration, Instant};
+
+pub use crate::replan::{ReplanKind, Replanned};
 
 /// A navigation task given by the user: go to `goal`.
 #[derive(Clone, Debug, PartialEq)]
@@ -54,25 +56,13 @@ pub enum ExecEvent {
     Replanned(Replanned),
 }
 
-/// A replanning after the world model changed.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Replanned {
-    /// Cells that became unexpected obstacles, and cells that cleared.
-    pub added: usize,
-    pub cleared: usize,
-    /// `repaired` (local repair), `recomputed` or `unchanged`; `failed: …` when the goal itself
-    /// became blocked (the old policy is kept).
-    pub kind: String,
-    /// CPU time of the replanning, µs (for reports; never used in a decision).
-    pub micros: u64,
-}
-
 /// The plan of the task being executed.
 pub type NavPlan = Plan<NavTask, Failure>;
 
 struct Active {
     task: NavigationTask,
-    policy: Arc<Policy>,
+    /// The navigation policy and the gaps shut in it.
+    route: Route,
     plan: NavPlan,
     orders: HashMap<NodeId, Vec<usize>>,
     last_expansion: Option<ExpansionRecord>,
@@ -82,48 +72,23 @@ struct Active {
     from: Pose2,
     started: Duration,
     deadline: Duration,
-    /// The time bound the task started with; see [`Executive::shut_gap_ahead`].
+    /// The time bound the task started with; a gap shut extends the deadline up to three times it.
     bound: Duration,
     approaches: usize,
     recoveries: usize,
     distance: f64,
-    /// Gaps beside seen obstacles the robot failed to get through (see
-    /// [`Executive::shut_gap_ahead`]); they stay in this task's policy through every replan for
-    /// as long as what narrowed them is still seen.
-    shut: Vec<ShutGap>,
-}
-
-/// A gap the execution layer shut: the cells that close it, and the seen obstacle cells that
-/// narrowed it. A person standing in a corridor narrows it too, and walks on: once none of
-/// its obstacle cells is seen any more, the gap opens again at the next recomputation. (Kept
-/// for the whole task, a gap shut beside a person once sent the robot round the building into
-/// a narrower gap beside a box, where it failed: found with `appeal stress`.)
-#[derive(Clone, Debug)]
-struct ShutGap {
-    cells: Vec<Cell>,
-    by: Vec<Cell>,
-}
-
-impl Active {
-    /// Every cell of the gaps shut.
-    fn shut_cells(&self) -> impl Iterator<Item = Cell> + '_ {
-        self.shut.iter().flat_map(|g| g.cells.iter().copied())
-    }
 }
 
 /// MoveBackward is told of seen obstacles within its distance plus this (m) of the robot: the
 /// robot's radius and its clear margin.
 const BEHIND_NEAR: f64 = 0.6;
 
-/// Seen obstacles within this distance of the robot (m) count when everything seen leaves no
-/// way to the goal (see `Executive::update_world_model`).
-const SEEN_NEAR: f64 = 5.0;
-
 /// The execution layer of one robot.
 pub struct Executive {
     world: Arc<World>,
     localizer: Box<dyn Localizer>,
-    policy: Box<dyn ExpansionPolicy>,
+    /// Chooses MDPgoto's expansions (the navigation policy is each task's, in its route).
+    expansion: Box<dyn ExpansionPolicy>,
     queue: VecDeque<NavigationTask>,
     active: Option<Active>,
     pose: Pose2,
@@ -140,30 +105,37 @@ pub struct Executive {
 const MAX_TASKS_PER_TICK: usize = 8;
 
 impl Executive {
+    /// The executive of one robot. Fails only when the world model cannot be kept with the
+    /// world's configuration (which `World::new` has validated already).
     pub fn new(
         world: Arc<World>,
         localizer: Box<dyn Localizer>,
-        policy: Box<dyn ExpansionPolicy>,
-    ) -> Self {
+        expansion: Box<dyn ExpansionPolicy>,
+    ) -> Result<Self, ConfigError> {
         let config = world.config().world_model.clone();
-        // A world model that cannot be built only means no map update; the configuration was
-        // validated with the world, so this does not happen with checked configs.
-        let world_model = config
-            .enabled
-            .then(|| WorldModel::new(world.grid(), config).ok())
-            .flatten();
-        Executive {
+        let world_model = match config.enabled {
+            true => {
+                Some(
+                    WorldModel::new(world.grid(), config).map_err(|e| ConfigError::Field {
+                        field: "world_model.update",
+                        message: e.to_string(),
+                    })?,
+                )
+            }
+            false => None,
+        };
+        Ok(Executive {
             world_model,
             world,
             localizer,
-            policy,
+            expansion,
             queue: VecDeque::new(),
             active: None,
             pose: Pose2::IDENTITY,
             now: Duration::ZERO,
             saturated_ticks: 0,
             last_plan: None,
-        }
+        })
     }
 
     pub fn world(&self) -> &Arc<World> {
@@ -207,12 +179,12 @@ impl Executive {
 
     /// The policy choosing expansions.
     pub fn expansion_policy(&self) -> &dyn ExpansionPolicy {
-        &*self.policy
+        &*self.expansion
     }
 
     /// Replaces the expansion policy; takes effect at the next MDPgoto expansion.
-    pub fn set_expansion_policy(&mut self, policy: Box<dyn ExpansionPolicy>) {
-        self.policy = policy;
+    pub fn set_expansion_policy(&mut self, expansion: Box<dyn ExpansionPolicy>) {
+        self.expansion = expansion;
     }
 
     /// Ticks in which more elementary tasks ended than one control step allows.
@@ -283,10 +255,10 @@ impl Executive {
             let step = {
                 let mut domain = NavDomain {
                     world: &self.world,
-                    policy: &a.policy,
+                    nav_policy: &a.route.nav_policy,
                     pose: self.pose,
                     speed: obs.velocity.v,
-                    expansion_policy: &mut *self.policy,
+                    expansion: &mut *self.expansion,
                     orders: &mut a.orders,
                     last: &mut a.last_expansion,
                 };
@@ -312,7 +284,7 @@ impl Executive {
                             Box::new(MoveBackward::new(distance).known_obstacles(seen))
                         }
                         _ => {
-                            let shut = a.shut_cells().map(|c| grid.to_world(c)).collect();
+                            let shut = a.route.shut_cells().map(|c| grid.to_world(c)).collect();
                             instantiate(&task, shut)
                         }
                     };
@@ -356,208 +328,39 @@ impl Executive {
         let Some(a) = self.active.as_mut() else {
             return;
         };
-        let started = std::time::Instant::now();
-        let added = changes.as_ref().map_or(0, |c| c.newly_occupied.len());
+        let started = Instant::now();
+        let clear = wm.take_clear(obs.stamp);
         let here = self.pose.position();
-        let mut cleared = 0;
-        // The new policy is adopted only if the robot still has a way to the goal with it: seen
-        // obstacles that cut it off are more likely a mapping error (a wall seen from a slightly
-        // wrong pose) than a building that closed; if it really closed, the robot finds out by
-        // trying, and the task fails with the behaviour layer's reason.
-        const REJECTED: &str = "rejected: no way to the goal with them";
-        let adopt = |p: appeal_mdp::Policy, kind: String, a: &mut Active| {
-            if p.path_from(here).is_ok() {
-                a.policy = Arc::new(p);
-                kind
-            } else {
-                REJECTED.to_owned()
-            }
-        };
-        let kind = if wm.take_clear(obs.stamp) {
-            // Something moved away: start again from the static map's policy and add what is
-            // still there.
-            cleared = changes.as_ref().map_or(0, |c| c.cleared.len());
-            let mut cells = wm.obstacles();
-            // Gaps stay shut while something that narrowed them is still there.
-            let seen: HashSet<Cell> = cells.iter().copied().collect();
-            a.shut.retain(|g| g.by.iter().any(|c| seen.contains(c)));
-            cells.extend(a.shut_cells());
-            match fresh_policy(&self.world, a.task.goal, &cells) {
-                Ok(p) => adopt(p, "recomputed".to_owned(), a),
-                Err(e) => e,
-            }
-        } else if added > 0 {
-            let cells = &changes.as_ref().expect("added > 0").newly_occupied;
-            let mut p = (*a.policy).clone();
-            match p.add_obstacles(cells) {
-                Ok(r) => {
-                    let kind = match r {
-                        appeal_mdp::Replan::Unchanged => "unchanged",
-                        appeal_mdp::Replan::Recomputed => "recomputed",
-                        appeal_mdp::Replan::Repaired(_) => "repaired",
-                    };
-                    adopt(p, kind.to_owned(), a)
-                }
-                Err(e) => format!("failed: {e}"),
-            }
-        } else {
-            return;
-        };
-        // What the robot saw far away it has not seen since: a person who stood in a passage has
-        // likely walked on. When what the world model holds leaves no way to the goal, plan with
-        // only what lies near the robot (and no shut gaps) and go and look. (A person in one
-        // passage, a box in the other: with both kept, every new policy was rejected and the
-        // robot stood at the box until its task ran out of time — found with `appeal stress`.)
-        let kind = if kind == REJECTED {
-            let grid = self.world.grid();
-            let near: Vec<Cell> = wm
-                .obstacles()
-                .into_iter()
-                .filter(|&c| grid.to_world(c).distance(here) <= SEEN_NEAR)
-                .collect();
-            match fresh_policy(&self.world, a.task.goal, &near) {
-                Ok(p) if p.path_from(here).is_ok() => {
-                    a.shut.clear();
-                    a.policy = Arc::new(p);
-                    "recomputed: obstacles out of sight left out".to_owned()
-                }
-                Ok(_) => kind,
-                Err(e) => e,
-            }
-        } else {
-            kind
-        };
-        events.push(ExecEvent::Replanned(Replanned {
-            added,
-            cleared,
-            kind,
-            micros: started.elapsed().as_micros() as u64,
-        }));
+        if let Some(mut r) =
+            replan::after_changes(&self.world, &mut a.route, wm, changes.as_ref(), clear, here)
+        {
+            r.micros = started.elapsed().as_micros() as u64;
+            events.push(ExecEvent::Replanned(r));
+        }
     }
 
-    /// After SetTarget failed Blocked, Stuck or Timeout: shuts the gaps on the path ahead that a
-    /// seen obstacle narrows below what the behaviour layer can pass, so the next attempt of
-    /// MDPgoto plans another way. (A box in a corridor leaving two gaps of 0.6 m: the robot shut
-    /// the first when Blocked, ran out of time in the second, and without shutting that too it
-    /// tried it again until the task failed — `appeal stress`, office 10.)
-    ///
-    /// The cost map lets the robot through any gap wider than twice its radius (0.25 m); the
-    /// dynamic window needs its floor radius and margin on either side (≈ 0.33 m). A gap the map
-    /// shows (a door) was built for the robot; a gap beside a box is as wide as the scan says, and
-    /// the one the robot could not get through is taken as shut — if another way remains. Measured
-    /// with `appeal stress` (1000 tasks, busy world): every unrecoverable failure left was such a
-    /// gap.
+    /// After SetTarget failed: shuts the gaps ahead it could not get through (see
+    /// [`replan::shut_gap_ahead`]). The other way may be far longer: the time bound starts
+    /// afresh for it from here, up to three times the task's first bound, so a task still ends.
     fn shut_gap_ahead(&mut self, a: &mut Active, events: &mut Vec<ExecEvent>) {
-        /// How far along the path ahead gaps are looked for, m.
-        const AHEAD: f64 = 2.5;
-        /// Radius of the disc of cells that closes a gap, m: the cost map grows it by the robot's
-        /// radius, so it closes any gap narrower than 2 × (0.1 + 0.25) m — all the robot cannot
-        /// pass.
-        const PLUG: f64 = 0.1;
-        /// Points of the path nearer than this to the robot are not plugged (m): PLUG plus the
-        /// cost map's radius plus a margin, so the robot's own cell stays traversable.
-        const NEAR: f64 = 0.45;
         let Some(wm) = self.world_model.as_ref() else {
             return;
         };
-        let started = std::time::Instant::now();
-        let grid = self.world.grid();
-        let res = grid.resolution();
-        let seen_cells = wm.obstacles();
-        let seen: Vec<Vec2> = seen_cells.iter().map(|&c| grid.to_world(c)).collect();
-        if seen.is_empty() {
-            return;
-        }
+        let started = Instant::now();
+        let seen = wm.obstacles();
         let here = self.pose.position();
-        let Ok(path) = a.policy.path_from(here) else {
+        let Some(mut gap) = replan::shut_gap_ahead(&self.world, &mut a.route, &seen, here) else {
             return;
         };
-        let behaviour = self.world.behaviour();
-        let need = behaviour.config().dwa.floor_radius() + 0.03;
-        let mut plug = Vec::new();
-        let mut by = Vec::new();
-        let mut s = 0.0;
-        while s <= AHEAD.min(path.length()) {
-            let Some(q) = path.point_at(s) else { break };
-            s += res;
-            // A plug grown by the cost map's radius must not cover the robot: MDPgoto plans
-            // from where it stands.
-            if q.distance(here) < NEAR {
-                continue;
-            }
-            // To the seen cell's near edge, not its centre: the wall's clearance is to its
-            // surface too, and a gap measured a cell too wide is one the robot fails in.
-            let (nearest, to_seen) = seen
-                .iter()
-                .enumerate()
-                .map(|(i, &o)| (i, o.distance(q)))
-                .fold((0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a });
-            let to_seen = to_seen - 0.5 * res;
-            // Across the gap: the wall, or another seen obstacle on the far side of q (two boxes
-            // staggered in a corridor leave a gap between them narrower than either leaves to
-            // the wall — `appeal stress`, office 13).
-            let toward = seen[nearest] - q;
-            let across = seen
-                .iter()
-                .filter(|&&o| (o - q).dot(toward) < 0.0)
-                .map(|&o| o.distance(q) - 0.5 * res)
-                .fold(behaviour.clearance().at(q), f64::min);
-            // The gap between a seen obstacle and what lies across it, if q lies in one.
-            if to_seen < need + 0.2 && to_seen + across < 2.0 * need {
-                by.push(seen_cells[nearest]);
-                let r = (PLUG / res).ceil() as i64;
-                if let Some(c) = grid.to_cell(q) {
-                    for dy in -r..=r {
-                        for dx in -r..=r {
-                            let (x, y) = (c.x as i64 + dx, c.y as i64 + dy);
-                            if (dx * dx + dy * dy) as f64 * res * res <= PLUG * PLUG
-                                && x >= 0
-                                && y >= 0
-                                && (x as usize) < grid.width()
-                                && (y as usize) < grid.height()
-                            {
-                                plug.push(Cell::new(x as usize, y as usize));
-                            }
-                        }
-                    }
-                }
-            }
+        if let Some(way) = gap.way {
+            let config = self.world.config();
+            let fresh = config.task_time_base + config.task_time_per_metre * way;
+            let cap = a.started + 3 * a.bound;
+            let fresh = self.now + Duration::from_secs_f64(fresh);
+            a.deadline = a.deadline.max(fresh.min(cap));
         }
-        if plug.is_empty() {
-            return;
-        }
-        plug.sort_unstable();
-        plug.dedup();
-        by.sort_unstable();
-        by.dedup();
-        let mut p = (*a.policy).clone();
-        let kind = match p.add_obstacles(&plug) {
-            Ok(_) if p.path_from(here).is_ok() => {
-                // The other way may be far longer: the time bound starts afresh for it from
-                // here, up to three times the task's first bound, so a task still ends.
-                if let Ok(way) = p.path_from(here) {
-                    let config = self.world.config();
-                    let fresh = config.task_time_base + config.task_time_per_metre * way.length();
-                    let cap = a.started + 3 * a.bound;
-                    let fresh = self.now + Duration::from_secs_f64(fresh);
-                    a.deadline = a.deadline.max(fresh.min(cap));
-                }
-                a.policy = Arc::new(p);
-                a.shut.push(ShutGap {
-                    cells: plug.clone(),
-                    by,
-                });
-                "gap shut".to_owned()
-            }
-            Ok(_) => "gap not shut: no other way to the goal".to_owned(),
-            Err(e) => format!("failed: {e}"),
-        };
-        events.push(ExecEvent::Replanned(Replanned {
-            added: plug.len(),
-            cleared: 0,
-            kind,
-            micros: started.elapsed().as_micros() as u64,
-        }));
+        gap.replanned.micros = started.elapsed().as_micros() as u64;
+        events.push(ExecEvent::Replanned(gap.replanned));
     }
 
     /// Starts the next queued task; false when there is none.
@@ -594,9 +397,14 @@ impl Executive {
                         goal: task.goal,
                     });
                     let plan = Plan::new(&Classifier, NavTask::MdpGoto { goal: task.goal });
+                    let route = Route {
+                        goal: task.goal,
+                        nav_policy: policy,
+                        shut: Vec::new(),
+                    };
                     self.active = Some(Active {
                         task,
-                        policy,
+                        route,
                         plan,
                         orders: HashMap::new(),
                         last_expansion: None,
@@ -610,7 +418,6 @@ impl Executive {
                         approaches: 0,
                         recoveries: 0,
                         distance: 0.0,
-                        shut: Vec::new(),
                     });
                     return true;
                 }
@@ -668,7 +475,7 @@ impl Executive {
             version: APPROACH_LOG_VERSION,
             task: a.task.id,
             seq: a.seq,
-            policy: self.policy.name(),
+            policy: self.expansion.name(),
             start_time: obs.stamp.as_secs_f64(),
             start_pose: exp.pose,
             start_speed: exp.speed,
@@ -758,14 +565,6 @@ impl Executive {
         events.push(ExecEvent::PlanFinished(Box::new(a.plan.clone())));
         self.last_plan = Some(a.plan);
     }
-}
-
-/// The static map's policy for `goal` with `cells` added as obstacles; the error as a replanning
-/// kind (`failed: …`).
-fn fresh_policy(world: &World, goal: Vec2, cells: &[Cell]) -> Result<Policy, String> {
-    let mut p = (*world.policy(goal).map_err(|e| format!("failed: {e}"))?).clone();
-    p.add_obstacles(cells).map_err(|e| format!("failed: {e}"))?;
-    Ok(p)
 }
 
 /// The behaviour-layer task for an elementary navigation task. SetTarget's local planning keeps

@@ -43,8 +43,8 @@ pub struct Candidate {
 /// Everything a policy may look at when MDPgoto is expanded.
 pub struct Situation<'a> {
     pub world: &'a World,
-    /// The navigation policy of the MDPgoto's goal.
-    pub policy: &'a Policy,
+    /// The MDP navigation policy of the MDPgoto's goal.
+    pub nav_policy: &'a Policy,
     pub goal: Vec2,
     /// The pose estimate now.
     pub pose: Pose2,

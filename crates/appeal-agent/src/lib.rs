@@ -15,7 +15,8 @@
 //! - [`Executive`]: the control step — localize, monitor, expand lazily, act, log.
 //! - [`run`](run::run): the one loop that ticks the executive against a [`appeal_core::Robot`].
 //! - [`log`]: the execution log (one record per ApproachPoint) and task reports.
-//! - [`world_model`]: unexpected obstacles from the laser and replanning around them.
+//! - [`world_model`]: unexpected obstacles from the laser.
+//! - [`replan`]: replanning a task's navigation policy around them and around gaps too narrow.
 //! - [`localizer`]: the pose-estimate seam: Monte Carlo localization or dead reckoning.
 
 pub mod coded;
@@ -29,6 +30,7 @@ pub mod localizer;
 pub mod log;
 pub mod policies;
 pub mod projection;
+pub mod replan;
 pub mod run;
 mod world;
 pub mod world_model;
@@ -48,6 +50,7 @@ pub use localizer::{DeadReckoning, LocalizationConfig, Localizer, PoseEstimate};
 pub use log::{ApproachRecord, TaskOutcome, TaskReport};
 pub use policies::{PolicyError, PolicySpec};
 pub use projection::{ProjectionMode, ProjectionParams, ProjectionPolicy};
+pub use replan::{ReplanKind, Replanned};
 pub use run::{Flow, RunEnd, StepView, run};
 pub use world::World;
 pub use world_model::WorldModelConfig;

@@ -13,7 +13,7 @@
 //! estimate is confident: a map updated from a wrong pose grows walls where there are none.
 
 use appeal_core::{LaserScan, Pose2};
-use appeal_localization::{Changes, MapUpdate, MapUpdateParams};
+use appeal_localization::{Changes, LocalizationError, MapUpdate, MapUpdateParams};
 use appeal_map::{Cell, OccupancyGrid};
 use serde::{Deserialize, Serialize};
 use std::time::Duration;
@@ -62,9 +62,12 @@ pub(crate) struct WorldModel {
 }
 
 impl WorldModel {
-    pub fn new(static_grid: &OccupancyGrid, config: WorldModelConfig) -> Result<Self, String> {
-        let update =
-            MapUpdate::new(static_grid, config.update.clone()).map_err(|e| e.to_string())?;
+    /// Fails only on map-update parameters that [`crate::AgentConfig::validate`] rejects too.
+    pub fn new(
+        static_grid: &OccupancyGrid,
+        config: WorldModelConfig,
+    ) -> Result<Self, LocalizationError> {
+        let update = MapUpdate::new(static_grid, config.update.clone())?;
         Ok(WorldModel {
             config,
             update,

@@ -29,7 +29,7 @@ fn mission(
         .build()
         .unwrap();
     let localizer = world.localizer(start, seed).unwrap();
-    let mut exec = Executive::new(world, localizer, policy);
+    let mut exec = Executive::new(world, localizer, policy).unwrap();
     for (i, &g) in goals[1..].iter().enumerate() {
         let goal = &office.goals[g];
         exec.push(NavigationTask {

@@ -181,7 +181,8 @@ fn mission(o: &Office, policy: Box<dyn ExpansionPolicy>, seed: u64) -> Vec<ExecE
         Arc::clone(&o.world),
         o.world.localizer(start, seed).unwrap(),
         policy,
-    );
+    )
+    .unwrap();
     for (i, g) in [5usize, 2].iter().enumerate() {
         exec.push(NavigationTask {
             id: i as u64,

@@ -1,7 +1,7 @@
 //! The world model: an obstacle the map does not have (a closed door) is seen by the laser, the
 //! policy is repaired around it, and the robot takes the other door.
 
-use appeal_agent::executive::Replanned;
+use appeal_agent::executive::{ReplanKind, Replanned};
 use appeal_agent::{
     AgentConfig, DefaultPolicy, ExecEvent, Executive, Flow, NavigationTask, TaskOutcome, World, run,
 };
@@ -59,7 +59,8 @@ fn drive(map: &AsciiMap, truth: &OccupancyGrid, config: AgentConfig, seed: u64) 
         Arc::clone(&world),
         localizer,
         Box::new(DefaultPolicy::new(0)),
-    );
+    )
+    .unwrap();
     exec.push(NavigationTask {
         id: 0,
         name: "A→B".into(),
@@ -109,7 +110,7 @@ fn a_closed_door_the_map_does_not_show_is_seen_and_planned_around() {
     assert!(
         d.replans
             .iter()
-            .any(|r| r.added > 0 && r.kind == "repaired"),
+            .any(|r| r.added > 0 && r.kind == ReplanKind::Repaired),
         "{:?}",
         d.replans
     );
@@ -155,7 +156,7 @@ fn a_gap_beside_a_box_the_robot_cannot_pass_is_planned_around_and_it_takes_the_o
     let d = drive(&map, &truth, AgentConfig::default(), 3);
     assert_eq!(d.outcome, Some(TaskOutcome::Done), "{:?}", d.replans);
     assert!(
-        d.replans.iter().any(|r| r.kind == "repaired"),
+        d.replans.iter().any(|r| r.kind == ReplanKind::Repaired),
         "{:?}",
         d.replans
     );

@@ -217,6 +217,6 @@ impl Scenario {
         seed: u64,
     ) -> Result<Executive, ScenarioError> {
         let localizer = self.world.localizer(start, seed)?;
-        Ok(Executive::new(Arc::clone(&self.world), localizer, policy))
+        Ok(Executive::new(Arc::clone(&self.world), localizer, policy)?)
     }
 }

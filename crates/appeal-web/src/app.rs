@@ -88,7 +88,7 @@ pub(crate) fn build(options: ServeOptions) -> Result<Arc<AppState>, SetupError> 
         .keep_clear(&keep)
         .build()?;
     let localizer = world.localizer(start, seed)?;
-    let exec = Executive::new(Arc::clone(&world), localizer, expansion);
+    let exec = Executive::new(Arc::clone(&world), localizer, expansion)?;
     let images = MapImages::new(world.grid(), world.segmentation())?;
     let info = MapInfo::new(
         world.grid(),
