@@ -131,3 +131,112 @@ impl ExpansionPolicy for CodedPolicy {
         Choice::plain(index)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::AgentConfig;
+    use crate::expansion::candidates;
+    use crate::world::World;
+    use appeal_core::{Pose2, Vec2};
+    use appeal_map::parse_ascii_map;
+    use std::time::Duration;
+
+    /// A walled room `w` × `h` cells at 0.1 m; `door_x` puts a wall across it at that column
+    /// with a 0.9 m door in its middle.
+    fn world(w: usize, h: usize, door_x: Option<usize>) -> World {
+        let mut text = String::from("resolution 0.1\n");
+        for y in 0..h {
+            for x in 0..w {
+                let border = x == 0 || y == 0 || x == w - 1 || y == h - 1;
+                let wall = door_x.is_some_and(|d| (d..d + 2).contains(&x))
+                    && !(h / 2 - 4..h / 2 + 5).contains(&y);
+                text.push(if border || wall { '#' } else { '.' });
+            }
+            text.push('\n');
+        }
+        let map = parse_ascii_map(&text, "room").unwrap();
+        World::new(map.grid, AgentConfig::default()).unwrap()
+    }
+
+    /// The rule CODED applies on `path` from its first point.
+    fn rule(world: &World, path: &Path) -> (u8, Reach, usize) {
+        let goal = *path.points().last().unwrap();
+        let start = path.points()[0];
+        let nav_policy = world.policy(goal).unwrap();
+        let cands = candidates(world.config(), path, goal);
+        let s = Situation {
+            world,
+            nav_policy: &nav_policy,
+            goal,
+            pose: Pose2::new(start.x, start.y, 0.0),
+            speed: 0.0,
+            path,
+            candidates: &cands,
+            now: Duration::ZERO,
+        };
+        let mut coded = CodedPolicy::default();
+        let (n, reach) = coded.rule(&s);
+        (n, reach, coded.choose(&s).index)
+    }
+
+    fn polyline(points: &[(f64, f64)]) -> Path {
+        Path::from_points(points.iter().map(|&(x, y)| Vec2::new(x, y)).collect())
+    }
+
+    #[test]
+    fn rule_1_goal_in_reach_on_a_straight_way() {
+        let w = world(120, 80, None);
+        let path = polyline(&[(2.0, 4.0), (5.0, 4.0)]);
+        assert_eq!(rule(&w, &path), (1, Reach::Long, 2));
+    }
+
+    #[test]
+    fn rule_2_sharp_turn_close_ahead() {
+        let w = world(120, 80, None);
+        let path = polyline(&[(2.0, 2.0), (3.0, 2.0), (3.0, 7.0)]);
+        assert_eq!(rule(&w, &path), (2, Reach::Short, 0));
+    }
+
+    #[test]
+    fn rule_2_door_close_ahead() {
+        let w = world(120, 60, Some(60));
+        let start = Vec2::new(5.2, 3.0);
+        let path = w
+            .policy(Vec2::new(9.0, 3.0))
+            .unwrap()
+            .path_from(start)
+            .unwrap();
+        let narrow = path
+            .cells_between(0.0, 1.5)
+            .iter()
+            .any(|&c| w.segmentation().class_at(c) == Some(PassageClass::NarrowPassage));
+        assert!(narrow, "the door is a narrow passage within 1.5 m");
+        assert!(path.turning(0.0, 1.5) <= 45f64.to_radians());
+        assert_eq!(rule(&w, &path), (2, Reach::Short, 0));
+    }
+
+    #[test]
+    fn rule_3_long_straight() {
+        let w = world(120, 80, None);
+        let path = polyline(&[(1.0, 4.0), (11.0, 4.0)]);
+        assert_eq!(rule(&w, &path), (3, Reach::Long, 2));
+    }
+
+    #[test]
+    fn rule_4_short_straight_then_a_bend() {
+        let w = world(120, 80, None);
+        // Straight for 2.5 m, then 40° of turning: too much for rule 3, not within rule 2's 1.5 m.
+        let (c, s) = (40f64.to_radians().cos(), 40f64.to_radians().sin());
+        let path = polyline(&[(1.0, 2.0), (3.5, 2.0), (3.5 + 5.0 * c, 2.0 + 5.0 * s)]);
+        assert_eq!(rule(&w, &path), (4, Reach::Mid, 1));
+    }
+
+    #[test]
+    fn rule_5_otherwise_the_shortest() {
+        let w = world(120, 80, None);
+        // A right angle at 1.6 m: beyond rule 2's look-ahead, but the next 2 m are not straight.
+        let path = polyline(&[(1.0, 2.0), (2.6, 2.0), (2.6, 7.0)]);
+        assert_eq!(rule(&w, &path), (5, Reach::Short, 0));
+    }
+}

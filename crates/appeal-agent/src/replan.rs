@@ -335,3 +335,120 @@ fn disc(grid: &OccupancyGrid, c: Cell, radius: f64) -> impl Iterator<Item = Cell
             .then(|| Cell::new(x as usize, y as usize))
         })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use appeal_map::parse_ascii_map;
+
+    /// Open floor, 6 m × 2 m at 0.1 m.
+    fn grid() -> OccupancyGrid {
+        let mut text = String::from("resolution 0.1\n");
+        for _ in 0..20 {
+            text.push_str(&".".repeat(60));
+            text.push('\n');
+        }
+        parse_ascii_map(&text, "floor").unwrap().grid
+    }
+
+    /// What the behaviour layer needs on either side of the robot, m.
+    const NEED: f64 = 0.36;
+
+    fn path() -> Path {
+        Path::from_points(vec![Vec2::new(0.55, 1.05), Vec2::new(5.55, 1.05)])
+    }
+
+    fn cells(g: &OccupancyGrid, points: &[(f64, f64)]) -> Vec<Cell> {
+        points
+            .iter()
+            .map(|&(x, y)| g.to_cell(Vec2::new(x, y)).unwrap())
+            .collect()
+    }
+
+    fn plug(wall: f64, seen: &[(f64, f64)]) -> Option<ShutGap> {
+        let g = grid();
+        let seen = cells(&g, seen);
+        gap_plug(&g, |_| wall, NEED, &seen, &path(), Vec2::new(0.55, 1.05))
+    }
+
+    #[test]
+    fn a_box_near_the_wall_shuts_the_gap_beside_it() {
+        let g = grid();
+        // The wall 0.3 m across the path, the box's near edge 0.15 m from it: 0.45 m < 2 × 0.36.
+        let gap = plug(0.3, &[(2.05, 0.85)]).expect("a gap");
+        assert_eq!(gap.by, cells(&g, &[(2.05, 0.85)]));
+        assert!(
+            gap.cells
+                .contains(&g.to_cell(Vec2::new(2.05, 1.05)).unwrap())
+        );
+        assert!(
+            gap.cells.windows(2).all(|w| w[0] < w[1]),
+            "sorted, no repeats"
+        );
+        // Every plug cell lies within PLUG of the path (one cell of rounding) and not beside the
+        // robot.
+        for &c in &gap.cells {
+            let w = g.to_world(c);
+            assert!((w.y - 1.05).abs() <= PLUG + 1e-9, "{w:?}");
+            assert!(w.x > 0.55 + NEAR - PLUG - 0.1, "{w:?}");
+        }
+    }
+
+    #[test]
+    fn a_gap_wide_enough_stays_open() {
+        assert_eq!(plug(1.0, &[(2.05, 0.85)]), None);
+        assert_eq!(plug(0.3, &[]), None);
+    }
+
+    #[test]
+    fn gaps_beyond_the_look_ahead_stay_open() {
+        assert!(plug(0.3, &[(2.95, 0.85)]).is_some());
+        assert_eq!(plug(0.3, &[(4.05, 0.85)]), None);
+    }
+
+    #[test]
+    fn the_robot_s_own_place_is_never_plugged() {
+        // A box right beside the robot: the gap is plugged only from NEAR on.
+        let g = grid();
+        let here = Vec2::new(0.55, 1.05);
+        let gap = plug(0.3, &[(0.65, 0.85)]).expect("a gap ahead");
+        assert!(!gap.cells.contains(&g.to_cell(here).unwrap()));
+        for &c in &gap.cells {
+            assert!(g.to_world(c).distance(here) >= NEAR - PLUG - 1e-9, "{c:?}");
+        }
+    }
+
+    /// Two boxes staggered in a corridor leave a gap between them narrower than either leaves to
+    /// the wall (found with `appeal stress`, office 13): the far side of the gap is the other box.
+    #[test]
+    fn two_staggered_boxes_shut_the_gap_between_them() {
+        assert_eq!(plug(1.0, &[(2.05, 0.85)]), None);
+        assert_eq!(plug(1.0, &[(2.35, 1.35)]), None);
+        let gap = plug(1.0, &[(2.05, 0.85), (2.35, 1.35)]).expect("a gap");
+        assert!(!gap.by.is_empty());
+    }
+
+    #[test]
+    fn the_plug_disc_is_clipped_to_the_grid() {
+        let g = grid();
+        assert_eq!(disc(&g, Cell::new(5, 5), 0.1).count(), 5);
+        let corner: Vec<Cell> = disc(&g, Cell::new(0, 0), 0.1).collect();
+        assert_eq!(
+            corner,
+            vec![Cell::new(0, 0), Cell::new(1, 0), Cell::new(0, 1)]
+        );
+    }
+
+    #[test]
+    fn replan_kinds_read_as_before() {
+        assert_eq!(ReplanKind::Repaired.to_string(), "repaired");
+        assert_eq!(
+            ReplanKind::Rejected.to_string(),
+            "rejected: no way to the goal with them"
+        );
+        assert_eq!(
+            serde_json::to_string(&ReplanKind::GapShut).unwrap(),
+            "\"gap shut\""
+        );
+    }
+}

@@ -235,7 +235,10 @@ fn the_first_action_of_the_projection_is_what_executes() {
             .projection
             .as_ref()
             .expect("projected");
-        assert_eq!(d.candidates[p.sequence[0]].distance, d.chosen.distance);
+        // The ApproachPoint executed is the one projection scored first: the same target,
+        // precision and end point P, to the bit.
+        assert_eq!(d.candidates[p.sequence[0]], d.chosen);
+        assert_eq!(Some(p.waypoints[0]), d.path.point_at(d.chosen.s_end));
     }
     let done = events
         .iter()
