@@ -5,7 +5,7 @@
 //! "negligible effort"; the targets are PROJ ≤ 2 ms median and PROJ(1) ≤ 0.2 ms per decision.
 
 use appeal_agent::domain::NavTask;
-use appeal_agent::projection::{ProjectionParams, ProjectionProblem, project};
+use appeal_agent::projection::{ProjectionConfig, ProjectionProblem, project};
 use appeal_agent::{AgentConfig, AnalyticModel, CostModel, FEATURE_NAMES, World};
 use appeal_core::Vec2;
 use appeal_learn::{Dataset, ModelTree};
@@ -93,9 +93,9 @@ fn bench(c: &mut Criterion) {
                     goal: b,
                     s0: 0.0,
                     theta0: 0.0,
-                    params: ProjectionParams {
+                    config: ProjectionConfig {
                         horizon,
-                        ..ProjectionParams::default()
+                        ..ProjectionConfig::default()
                     },
                 };
                 let nodes = project(&problem).map_or(0, |r| r.nodes);

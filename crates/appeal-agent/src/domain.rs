@@ -214,9 +214,8 @@ impl NavDomain<'_> {
 
 /// How far (m) the robot's position may be from a cell the policy can plan from when it lies in
 /// an obstacle cell of the policy: one seen there before and not yet cleared from this policy
-/// (see [`Policy::path_from_standing`](appeal_mdp::Policy::path_from_standing)). Found with
-/// `appeal stress`: a person standing by the goal kept every recomputed policy from being adopted
-/// and the old one had the robot's own cell occupied — the task failed with no path.
+/// (see [`Policy::path_from_standing`](appeal_mdp::Policy::path_from_standing)). Regression:
+/// `a_robot_in_a_stale_obstacle_cell_still_plans` (appeal-lab's `stress_regressions`).
 const STANDING_SNAP: f64 = 0.5;
 
 /// An ApproachPoint target farther than this from the policy's path (m) is off the way.

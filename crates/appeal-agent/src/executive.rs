@@ -242,6 +242,7 @@ impl Executive {
                     TaskStatus::Failed(f) => Outcome::Failed(f),
                 };
                 a.running = None;
+                // A Timeout too (regression `a_gap_the_robot_ran_out_of_time_in_is_shut`).
                 if matches!(
                     outcome,
                     Outcome::Failed(Failure::Blocked | Failure::Stuck | Failure::Timeout)

@@ -6,7 +6,7 @@ use crate::coded::CodedPolicy;
 use crate::config::AgentConfig;
 use crate::cost_model::CostModel;
 use crate::expansion::{DefaultPolicy, ExpansionPolicy, RandomPolicy};
-use crate::projection::{ProjectionMode, ProjectionParams, ProjectionPolicy};
+use crate::projection::{ProjectionConfig, ProjectionMode, ProjectionPolicy};
 use crate::world::World;
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -119,11 +119,11 @@ impl PolicySpec {
             PolicySpec::Coded => Ok(Box::new(CodedPolicy::default())),
             PolicySpec::Proj(horizon) => {
                 let model = model.ok_or(PolicyError::NeedsModel(*self))?;
-                let params = ProjectionParams {
+                let config = ProjectionConfig {
                     horizon: *horizon,
-                    ..ProjectionParams::default()
+                    ..ProjectionConfig::default()
                 };
-                Ok(Box::new(ProjectionPolicy::new(model, params, mode, world)?))
+                Ok(Box::new(ProjectionPolicy::new(model, config, mode, world)?))
             }
         }
     }

@@ -163,7 +163,8 @@ pub(crate) fn after_changes(
     };
     // What the robot saw far away it has not seen since: a person who stood in a passage has
     // likely walked on. When what the world model holds leaves no way to the goal, plan with
-    // only what lies near the robot (and no shut gaps) and go and look.
+    // only what lies near the robot (and no shut gaps) and go and look (regression
+    // `what_lies_out_of_sight_is_left_out_when_nothing_else_leaves_a_way`).
     let kind = if kind == ReplanKind::Rejected {
         let grid = world.grid();
         let near: Vec<Cell> = wm
@@ -419,7 +420,8 @@ mod tests {
     }
 
     /// Two boxes staggered in a corridor leave a gap between them narrower than either leaves to
-    /// the wall (found with `appeal stress`, office 13): the far side of the gap is the other box.
+    /// the wall: the far side of the gap is the other box (the whole story, on the office
+    /// `appeal stress` found it in: `a_gap_between_two_boxes_is_shut` in appeal-lab).
     #[test]
     fn two_staggered_boxes_shut_the_gap_between_them() {
         assert_eq!(plug(1.0, &[(2.05, 0.85)]), None);

@@ -3,7 +3,7 @@
 //! blocks the control loop, and the synchronous mode is deterministic.
 
 use appeal_agent::domain::ExpansionRecord;
-use appeal_agent::projection::{ProjectionParams, ProjectionProblem, project};
+use appeal_agent::projection::{ProjectionConfig, ProjectionProblem, project};
 use appeal_agent::{
     AgentConfig, CostModel, ExecEvent, Executive, ExpansionPolicy, Features, Flow, NavigationTask,
     ProjectionMode, ProjectionPolicy, TaskOutcome, World, run,
@@ -66,9 +66,9 @@ fn problem<'a>(
         goal: path.end().unwrap(),
         s0: 0.0,
         theta0: 0.0,
-        params: ProjectionParams {
+        config: ProjectionConfig {
             horizon,
-            ..ProjectionParams::default()
+            ..ProjectionConfig::default()
         },
     }
 }
@@ -213,7 +213,7 @@ fn the_first_action_of_the_projection_is_what_executes() {
     let o = office();
     let policy = ProjectionPolicy::new(
         analytic(),
-        ProjectionParams::default(),
+        ProjectionConfig::default(),
         ProjectionMode::Synchronous,
         &o.world,
     )
@@ -253,7 +253,7 @@ fn synchronous_projection_is_deterministic() {
     let durations = |seed| {
         let policy = ProjectionPolicy::new(
             analytic(),
-            ProjectionParams::default(),
+            ProjectionConfig::default(),
             ProjectionMode::Synchronous,
             &o.world,
         )
@@ -297,7 +297,7 @@ fn asynchronous_projection_never_blocks_the_control_loop() {
     });
     let policy = ProjectionPolicy::new(
         model,
-        ProjectionParams::default(),
+        ProjectionConfig::default(),
         ProjectionMode::Asynchronous,
         &o.world,
     )

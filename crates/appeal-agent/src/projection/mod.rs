@@ -13,8 +13,8 @@
 //! Every projected state lies on the optimal path from the robot (the optimal path from a point of
 //! the optimal path is its own suffix), so a state is an arc length `s` on that one path plus the
 //! heading facing the last target. States are merged when their arc lengths agree within
-//! [`ProjectionParams::position_tolerance`] and their headings within
-//! [`ProjectionParams::heading_tolerance`]. The search is A* (the `pathfinding` crate's, generic
+//! [`ProjectionConfig::position_tolerance`] and their headings within
+//! [`ProjectionConfig::heading_tolerance`]. The search is A* (the `pathfinding` crate's, generic
 //! over closures) with the admissible heuristic "remaining path length at top speed"; every
 //! prediction is floored at that bound, so the heuristic never overestimates.
 //!
@@ -31,4 +31,4 @@ mod search;
 mod worker;
 
 pub use policy::{ProjectionMode, ProjectionPolicy};
-pub use search::{ProjectionParams, ProjectionProblem, ProjectionResult, project};
+pub use search::{ProjectionConfig, ProjectionProblem, ProjectionResult, project};

@@ -1,6 +1,6 @@
 //! PROJ and PROJ(k) as an expansion policy.
 
-use super::search::{ProjectionParams, ProjectionProblem, ProjectionResult, project};
+use super::search::{ProjectionConfig, ProjectionProblem, ProjectionResult, project};
 use super::worker::{Request, Worker};
 use crate::cost_model::CostModel;
 use crate::expansion::{Choice, ExpansionPolicy, PolicyStats, ProjectionSummary, Situation};
@@ -27,7 +27,7 @@ const STALE_DISTANCE: f64 = 0.5;
 /// Plan projection with a cost model: PROJ (no horizon) or PROJ(k).
 pub struct ProjectionPolicy {
     model: Arc<dyn CostModel>,
-    params: ProjectionParams,
+    config: ProjectionConfig,
     worker: Option<Worker>,
     /// The request whose answer the next decision may use.
     pending: Option<u64>,
@@ -39,7 +39,7 @@ impl ProjectionPolicy {
     /// A projecting policy. Asynchronous mode needs the world to hand to its worker thread.
     pub fn new(
         model: Arc<dyn CostModel>,
-        params: ProjectionParams,
+        config: ProjectionConfig,
         mode: ProjectionMode,
         world: &Arc<World>,
     ) -> std::io::Result<Self> {
@@ -51,7 +51,7 @@ impl ProjectionPolicy {
         };
         Ok(ProjectionPolicy {
             model,
-            params,
+            config,
             worker,
             pending: None,
             next_id: 0,
@@ -84,7 +84,7 @@ impl ProjectionPolicy {
             goal: s.goal,
             s0: 0.0,
             theta0: s.pose.theta,
-            params: self.params,
+            config: self.config,
         };
         let result = project(&problem);
         let micros = started.elapsed().as_micros() as u64;
@@ -149,7 +149,7 @@ impl ProjectionPolicy {
                 goal: s.goal,
                 s0: c.s_end,
                 theta0,
-                params: self.params,
+                config: self.config,
             });
             self.pending = Some(id);
         }
@@ -159,7 +159,7 @@ impl ProjectionPolicy {
 
 impl ExpansionPolicy for ProjectionPolicy {
     fn name(&self) -> String {
-        match self.params.horizon {
+        match self.config.horizon {
             None => "PROJ".into(),
             Some(k) => format!("PROJ({k})"),
         }

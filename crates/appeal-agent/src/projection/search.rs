@@ -15,7 +15,7 @@ use std::hash::{Hash, Hasher};
 /// How the projection searches.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
-pub struct ProjectionParams {
+pub struct ProjectionConfig {
     /// PROJ(k)'s horizon k: every expansion within it, only the default beyond. `None` = PROJ.
     pub horizon: Option<u32>,
     /// Projected states closer than this along the path (m) are the same state. Default 0.05 m,
@@ -27,9 +27,9 @@ pub struct ProjectionParams {
     pub max_nodes: usize,
 }
 
-impl Default for ProjectionParams {
+impl Default for ProjectionConfig {
     fn default() -> Self {
-        ProjectionParams {
+        ProjectionConfig {
             horizon: None,
             position_tolerance: 0.05,
             heading_tolerance: 5f64.to_radians(),
@@ -48,7 +48,7 @@ pub struct ProjectionProblem<'a> {
     /// Where on `path` the initial state lies (0 for the robot's own position) and its heading.
     pub s0: f64,
     pub theta0: f64,
-    pub params: ProjectionParams,
+    pub config: ProjectionConfig,
 }
 
 /// The cheapest sequence of ApproachPoints found.
@@ -108,7 +108,7 @@ struct Step {
 struct Searcher<'a, 'p> {
     p: &'p ProjectionProblem<'a>,
     index: PathIndex<'a>,
-    config: &'p AgentConfig,
+    agent: &'p AgentConfig,
     default_index: usize,
     v_max: f64,
     length: f64,
@@ -117,7 +117,7 @@ struct Searcher<'a, 'p> {
 
 impl Searcher<'_, '_> {
     fn state(&self, s: f64, theta: f64, depth: u32, at_goal: bool) -> State {
-        let pp = &self.p.params;
+        let pp = &self.p.config;
         // Beyond the horizon the depth no longer matters; without one it never does.
         let depth_key = match pp.horizon {
             Some(k) => depth.min(k),
@@ -139,15 +139,15 @@ impl Searcher<'_, '_> {
     }
 
     fn allowed(&self, depth: u32) -> std::ops::Range<usize> {
-        match self.p.params.horizon {
+        match self.p.config.horizon {
             Some(k) if depth >= k => self.default_index..self.default_index + 1,
-            _ => 0..self.config.expansions.len(),
+            _ => 0..self.agent.expansions.len(),
         }
     }
 
     fn steps(&self, x: &State) -> Vec<Step> {
         self.expanded.set(self.expanded.get() + 1);
-        if x.at_goal || self.expanded.get() > self.p.params.max_nodes {
+        if x.at_goal || self.expanded.get() > self.p.config.max_nodes {
             return Vec::new();
         }
         let path = self.p.path;
@@ -155,9 +155,9 @@ impl Searcher<'_, '_> {
             return Vec::new();
         };
         let start = Pose2::new(here.x, here.y, x.theta);
-        let mut out = Vec::with_capacity(self.config.expansions.len());
+        let mut out = Vec::with_capacity(self.agent.expansions.len());
         for index in self.allowed(x.depth) {
-            let c = candidate(self.config, path, self.p.goal, x.s, index);
+            let c = candidate(self.agent, path, self.p.goal, x.s, index);
             if c.s_end <= x.s + 1e-6 && !c.reaches_goal {
                 continue; // no progress: already within d of that target
             }
@@ -179,7 +179,7 @@ impl Searcher<'_, '_> {
         if x.at_goal {
             return 0;
         }
-        let rest = (self.length - self.config.goal_tolerance - x.s).max(0.0);
+        let rest = (self.length - self.agent.goal_tolerance - x.s).max(0.0);
         // Rounded down so it stays admissible against rounded step costs.
         (rest / self.v_max * 1e6).floor() as u64
     }
@@ -217,7 +217,7 @@ pub fn project(problem: &ProjectionProblem<'_>) -> Option<ProjectionResult> {
     let searcher = Searcher {
         p: problem,
         index: PathIndex::new(problem.world, problem.path),
-        config,
+        agent: config,
         default_index: config.default_index(),
         v_max: behaviour.config().dwa.max_speed,
         length: problem.path.length(),

@@ -1,7 +1,7 @@
 //! The background projection worker: projects from where the running ApproachPoint is predicted
 //! to end, while the robot drives, so the answer is ready when MDPgoto is expanded next.
 
-use super::search::{ProjectionParams, ProjectionProblem, ProjectionResult, project};
+use super::search::{ProjectionConfig, ProjectionProblem, ProjectionResult, project};
 use crate::cost_model::CostModel;
 use crate::world::World;
 use appeal_core::Vec2;
@@ -18,7 +18,7 @@ pub(crate) struct Request {
     pub goal: Vec2,
     pub s0: f64,
     pub theta0: f64,
-    pub params: ProjectionParams,
+    pub config: ProjectionConfig,
 }
 
 /// Its answer.
@@ -58,7 +58,7 @@ impl Worker {
                         goal: req.goal,
                         s0: req.s0,
                         theta0: req.theta0,
-                        params: req.params,
+                        config: req.config,
                     };
                     let result = project(&problem);
                     let response = Response {
