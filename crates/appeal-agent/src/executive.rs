@@ -230,28 +230,9 @@ impl Executive {
         }
         let perception = Perception::new(obs, self.pose);
         for _ in 0..MAX_TASKS_PER_TICK {
-            if let Some((id, task)) = a.running.as_mut() {
-                let id = *id;
-                let status = task.tick(self.world.behaviour(), &perception);
-                let outcome = match status {
-                    TaskStatus::Running(cmd) => {
-                        self.active = Some(a);
-                        return cmd;
-                    }
-                    TaskStatus::Done => Outcome::Done,
-                    TaskStatus::Failed(f) => Outcome::Failed(f),
-                };
-                a.running = None;
-                // A Timeout too (regression `a_gap_the_robot_ran_out_of_time_in_is_shut`).
-                if matches!(
-                    outcome,
-                    Outcome::Failed(Failure::Blocked | Failure::Stuck | Failure::Timeout)
-                ) {
-                    self.shut_gap_ahead(&mut a, events);
-                }
-                // The plan asked for this task, so reporting it cannot be out of order.
-                let _ = a.plan.report(id, outcome, self.now);
-                self.close_approach_if_settled(&mut a, events);
+            if let Some(cmd) = self.tick_running(&mut a, &perception, events) {
+                self.active = Some(a);
+                return cmd;
             }
             let step = {
                 let mut domain = NavDomain {
@@ -268,27 +249,7 @@ impl Executive {
             match step {
                 Step::Execute { id, task } => {
                     self.open_approach_if_new(&mut a, id, obs, events);
-                    let grid = self.world.grid();
-                    let running = match task {
-                        NavTask::MoveBackward { distance } => {
-                            // What the world model saw behind the robot, where its laser cannot.
-                            let here = self.pose.position();
-                            let seen = self
-                                .world_model
-                                .as_ref()
-                                .map(|wm| wm.obstacles())
-                                .unwrap_or_default()
-                                .into_iter()
-                                .map(|c| grid.to_world(c))
-                                .filter(|w| w.distance(here) <= distance + BEHIND_NEAR)
-                                .collect();
-                            Box::new(MoveBackward::new(distance).known_obstacles(seen))
-                        }
-                        _ => {
-                            let shut = a.route.shut_cells().map(|c| grid.to_world(c)).collect();
-                            instantiate(&task, shut)
-                        }
-                    };
+                    let running = self.instantiate(&task, &a.route);
                     a.running = Some((id, running));
                 }
                 Step::Waiting { .. } => {
@@ -312,6 +273,67 @@ impl Executive {
         self.saturated_ticks += 1;
         self.active = Some(a);
         Twist::STOP
+    }
+
+    /// Ticks the running elementary task: its command while it runs; when it ended, its outcome
+    /// goes to the plan (after shutting the gap it failed in) and `None` is returned.
+    fn tick_running(
+        &mut self,
+        a: &mut Active,
+        perception: &Perception<'_>,
+        events: &mut Vec<ExecEvent>,
+    ) -> Option<Twist> {
+        let (id, task) = a.running.as_mut()?;
+        let id = *id;
+        let outcome = match task.tick(self.world.behaviour(), perception) {
+            TaskStatus::Running(cmd) => return Some(cmd),
+            TaskStatus::Done => Outcome::Done,
+            TaskStatus::Failed(f) => Outcome::Failed(f),
+        };
+        a.running = None;
+        // A Timeout too (regression `a_gap_the_robot_ran_out_of_time_in_is_shut`).
+        if matches!(
+            outcome,
+            Outcome::Failed(Failure::Blocked | Failure::Stuck | Failure::Timeout)
+        ) {
+            self.shut_gap_ahead(a, events);
+        }
+        // The plan asked for this task, so reporting it cannot be out of order.
+        let _ = a.plan.report(id, outcome, self.now);
+        self.close_approach_if_settled(a, events);
+        None
+    }
+
+    /// The behaviour-layer task for an elementary navigation task. SetTarget's local planning
+    /// keeps out of the gaps this task has shut (the scan shows them open); MoveBackward is told
+    /// what the world model saw behind the robot, where its laser cannot.
+    fn instantiate(&self, task: &NavTask, route: &Route) -> Box<dyn ElementaryTask + Send> {
+        let grid = self.world.grid();
+        match *task {
+            NavTask::SetTarget { target, precision } => {
+                let shut = route.shut_cells().map(|c| grid.to_world(c)).collect();
+                Box::new(SetTarget::new(target, precision).keep_out(shut))
+            }
+            NavTask::TurnTo { point } => Box::new(TurnTo::new(point)),
+            NavTask::MoveForward { distance } => Box::new(MoveForward::new(distance)),
+            NavTask::MoveBackward { distance } => {
+                let here = self.pose.position();
+                let seen = self
+                    .world_model
+                    .as_ref()
+                    .map(|wm| wm.obstacles())
+                    .unwrap_or_default()
+                    .into_iter()
+                    .map(|c| grid.to_world(c))
+                    .filter(|w| w.distance(here) <= distance + BEHIND_NEAR)
+                    .collect();
+                Box::new(MoveBackward::new(distance).known_obstacles(seen))
+            }
+            // The HTN executor only hands out elementary tasks.
+            NavTask::MdpGoto { .. } | NavTask::ApproachPoint { .. } => {
+                unreachable!("compound task {task} handed out for execution")
+            }
+        }
     }
 
     /// Integrates the scan into the world model and replans the running task around what changed.
@@ -565,23 +587,6 @@ impl Executive {
         events.push(ExecEvent::TaskFinished(Box::new(report)));
         events.push(ExecEvent::PlanFinished(Box::new(a.plan.clone())));
         self.last_plan = Some(a.plan);
-    }
-}
-
-/// The behaviour-layer task for an elementary navigation task. SetTarget's local planning keeps
-/// out of the gaps this task has shut (`shut`, map frame): the scan shows them open.
-fn instantiate(task: &NavTask, shut: Vec<Vec2>) -> Box<dyn ElementaryTask + Send> {
-    match *task {
-        NavTask::SetTarget { target, precision } => {
-            Box::new(SetTarget::new(target, precision).keep_out(shut))
-        }
-        NavTask::TurnTo { point } => Box::new(TurnTo::new(point)),
-        NavTask::MoveForward { distance } => Box::new(MoveForward::new(distance)),
-        NavTask::MoveBackward { distance } => Box::new(MoveBackward::new(distance)),
-        // The HTN executor only hands out elementary tasks.
-        NavTask::MdpGoto { .. } | NavTask::ApproachPoint { .. } => {
-            unreachable!("compound task {task} handed out for execution")
-        }
     }
 }
 
