@@ -180,22 +180,26 @@ mod tests {
         (n, reach, coded.choose(&s).index)
     }
 
-    fn polyline(points: &[(f64, f64)]) -> Path {
-        Path::from_points(points.iter().map(|&(x, y)| Vec2::new(x, y)).collect())
+    /// The rule CODED applies in an open room on the polyline through `points`.
+    fn rule_in_a_room(points: &[(f64, f64)]) -> (u8, Reach, usize) {
+        let path = Path::from_points(points.iter().map(|&(x, y)| Vec2::new(x, y)).collect());
+        rule(&world(120, 80, None), &path)
     }
 
     #[test]
     fn rule_1_goal_in_reach_on_a_straight_way() {
-        let w = world(120, 80, None);
-        let path = polyline(&[(2.0, 4.0), (5.0, 4.0)]);
-        assert_eq!(rule(&w, &path), (1, Reach::Long, 2));
+        assert_eq!(
+            rule_in_a_room(&[(2.0, 4.0), (5.0, 4.0)]),
+            (1, Reach::Long, 2)
+        );
     }
 
     #[test]
     fn rule_2_sharp_turn_close_ahead() {
-        let w = world(120, 80, None);
-        let path = polyline(&[(2.0, 2.0), (3.0, 2.0), (3.0, 7.0)]);
-        assert_eq!(rule(&w, &path), (2, Reach::Short, 0));
+        assert_eq!(
+            rule_in_a_room(&[(2.0, 2.0), (3.0, 2.0), (3.0, 7.0)]),
+            (2, Reach::Short, 0)
+        );
     }
 
     #[test]
@@ -218,25 +222,28 @@ mod tests {
 
     #[test]
     fn rule_3_long_straight() {
-        let w = world(120, 80, None);
-        let path = polyline(&[(1.0, 4.0), (11.0, 4.0)]);
-        assert_eq!(rule(&w, &path), (3, Reach::Long, 2));
+        assert_eq!(
+            rule_in_a_room(&[(1.0, 4.0), (11.0, 4.0)]),
+            (3, Reach::Long, 2)
+        );
     }
 
     #[test]
     fn rule_4_short_straight_then_a_bend() {
-        let w = world(120, 80, None);
         // Straight for 2.5 m, then 40° of turning: too much for rule 3, not within rule 2's 1.5 m.
         let (c, s) = (40f64.to_radians().cos(), 40f64.to_radians().sin());
-        let path = polyline(&[(1.0, 2.0), (3.5, 2.0), (3.5 + 5.0 * c, 2.0 + 5.0 * s)]);
-        assert_eq!(rule(&w, &path), (4, Reach::Mid, 1));
+        assert_eq!(
+            rule_in_a_room(&[(1.0, 2.0), (3.5, 2.0), (3.5 + 5.0 * c, 2.0 + 5.0 * s)]),
+            (4, Reach::Mid, 1)
+        );
     }
 
     #[test]
     fn rule_5_otherwise_the_shortest() {
-        let w = world(120, 80, None);
         // A right angle at 1.6 m: beyond rule 2's look-ahead, but the next 2 m are not straight.
-        let path = polyline(&[(1.0, 2.0), (2.6, 2.0), (2.6, 7.0)]);
-        assert_eq!(rule(&w, &path), (5, Reach::Short, 0));
+        assert_eq!(
+            rule_in_a_room(&[(1.0, 2.0), (2.6, 2.0), (2.6, 7.0)]),
+            (5, Reach::Short, 0)
+        );
     }
 }

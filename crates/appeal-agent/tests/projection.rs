@@ -208,9 +208,8 @@ fn analytic() -> Arc<dyn CostModel> {
     Arc::new(appeal_agent::AnalyticModel::default())
 }
 
-#[test]
-fn the_first_action_of_the_projection_is_what_executes() {
-    let o = office();
+/// PROJ with the analytic model, synchronous.
+fn synchronous_proj(o: &Office) -> Box<dyn ExpansionPolicy> {
     let policy = ProjectionPolicy::new(
         analytic(),
         ProjectionConfig::default(),
@@ -218,7 +217,13 @@ fn the_first_action_of_the_projection_is_what_executes() {
         &o.world,
     )
     .unwrap();
-    let events = mission(&o, Box::new(policy), 3);
+    Box::new(policy)
+}
+
+#[test]
+fn the_first_action_of_the_projection_is_what_executes() {
+    let o = office();
+    let events = mission(&o, synchronous_proj(&o), 3);
     let decisions: Vec<&ExpansionRecord> = events
         .iter()
         .filter_map(|e| match e {
@@ -251,14 +256,7 @@ fn the_first_action_of_the_projection_is_what_executes() {
 fn synchronous_projection_is_deterministic() {
     let o = office();
     let durations = |seed| {
-        let policy = ProjectionPolicy::new(
-            analytic(),
-            ProjectionConfig::default(),
-            ProjectionMode::Synchronous,
-            &o.world,
-        )
-        .unwrap();
-        mission(&o, Box::new(policy), seed)
+        mission(&o, synchronous_proj(&o), seed)
             .iter()
             .filter_map(|e| match e {
                 ExecEvent::ApproachFinished(a) => {
