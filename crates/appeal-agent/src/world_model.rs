@@ -1,5 +1,5 @@
 //! The execution layer's world model beside the static map: unexpected obstacles seen by the
-//! laser, and replanning around them.
+//! laser. Replanning around them is [`crate::replan`]'s.
 //!
 //! "The execution layer of APPEAL integrates the pose estimation computed by the localization
 //! component, the continuously updated environment map and the status information of the
