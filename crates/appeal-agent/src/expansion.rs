@@ -329,4 +329,44 @@ mod tests {
         assert!((c[1].s_end - 1.7).abs() < 1e-9);
         assert!(c[2].reaches_goal && (c[2].s_end - 2.8).abs() < 1e-9);
     }
+
+    #[test]
+    fn candidates_from_a_projected_state() {
+        let path = Path::from_points(vec![Vec2::new(0.0, 0.0), Vec2::new(3.0, 0.0)]);
+        let config = AgentConfig::default();
+        let goal = Vec2::new(3.0, 0.0);
+        let c = candidate(&config, &path, goal, 1.5, 0);
+        assert_eq!((c.target, c.s_target), (Vec2::new(2.5, 0.0), 2.5));
+        assert!((c.s_end - (2.5 - config.approach_precision)).abs() < 1e-12);
+        assert_eq!(c.end_state(&path), (Vec2::new(c.s_end, 0.0), 0.0));
+        // From 1.5 m, 2 m ahead is past the end: the goal itself.
+        let g = candidate(&config, &path, goal, 1.5, 1);
+        assert!(g.reaches_goal && g.target == goal && g.precision == config.goal_tolerance);
+    }
+
+    #[test]
+    fn from_the_start_of_the_path_is_the_path_s_own_first_within() {
+        let path = Path::from_points(vec![
+            Vec2::new(0.0, 0.0),
+            Vec2::new(0.0, 0.0),
+            Vec2::new(2.0, 0.0),
+            Vec2::new(2.0, 3.0),
+        ]);
+        for (x, y, d) in [
+            (2.0, 2.0, 1.0),
+            (1.0, 0.6, 1.0),
+            (0.0, 0.5, 1.0),
+            (9.0, 9.0, 1.0),
+        ] {
+            let t = Vec2::new(x, y);
+            assert_eq!(first_within_from(&path, 0.0, t, d), path.first_within(t, d));
+        }
+        // Later on, the first point at or after s0.
+        let s = first_within_from(&path, 2.5, Vec2::new(1.0, 0.0), 1.5).unwrap();
+        assert!((s - 2.5).abs() < 1e-12);
+        assert_eq!(
+            first_within_from(&path, 2.5, Vec2::new(0.0, 0.0), 0.5),
+            None
+        );
+    }
 }
