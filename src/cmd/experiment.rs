@@ -1,9 +1,13 @@
 //! `appeal experiment` and `appeal demo`: the paper's Section 5, from one command.
 
 use anyhow::Context;
+use anyhow::bail;
+use appeal_lab::experiment::checkpoint::{
+    CHECKPOINT_DIR, CheckpointDir, Manifest, MergeStore, NoStore, Shard, UnitStore,
+};
 use appeal_lab::experiment::pipeline::{Progress, Stage, reasons_text};
 use appeal_lab::experiment::report::{check_output, write_report};
-use appeal_lab::experiment::{ExperimentConfig, ExperimentResult, Overrides, run_experiment};
+use appeal_lab::experiment::{ExperimentConfig, ExperimentResult, Overrides, run_experiment_in};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -12,9 +16,13 @@ use std::time::Instant;
 /// Run an experiment file: collect training data, learn the cost model, drive the tour with every
 /// method, and write the report (tables, significance, pictures).
 #[derive(Debug, clap::Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
 pub struct ExperimentArgs {
+    #[command(subcommand)]
+    pub action: Option<ExperimentAction>,
     /// The experiment (e.g. experiments/exp2.toml).
-    pub config: PathBuf,
+    #[arg(required = true)]
+    pub config: Option<PathBuf>,
     /// Drive on this map instead of the file's (ROS map_server YAML); needs --goals.
     #[arg(long, requires = "goals")]
     pub map: Option<PathBuf>,
@@ -36,11 +44,45 @@ pub struct ExperimentArgs {
     #[arg(long)]
     pub jobs: Option<usize>,
     /// Output directory.
+    #[arg(short = 'o', long = "out", value_name = "OUT", required = true)]
+    pub out: Option<PathBuf>,
+    /// Overwrite an earlier experiment's files in OUT.
+    #[arg(long)]
+    pub force: bool,
+    /// Continue the killed run in OUT from its checkpoints (OUT/.checkpoints/): the finished
+    /// collection episodes and evaluation runs are not driven again, and the report is the one an
+    /// uninterrupted run writes. Refused when the experiment, seed, options or version differ.
+    #[arg(long, conflicts_with = "force")]
+    pub resume: bool,
+    /// Drive only the K-th of N deterministic slices of the evaluation runs (K from 1; e.g. a
+    /// Slurm array task's index). Every shard collects and learns the same way; `appeal
+    /// experiment merge` makes the report from the N outputs.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<Shard>,
+}
+
+#[derive(Debug, clap::Subcommand)]
+pub enum ExperimentAction {
+    /// Make the report from the outputs of `appeal experiment FILE --shard K/N` for K = 1..N:
+    /// checks that they are one experiment's (file, options, seed, version), byte for byte the
+    /// report of a single-machine run.
+    Merge(MergeArgs),
+}
+
+#[derive(Debug, clap::Args)]
+pub struct MergeArgs {
+    /// The shards' output directories, all N of them, in any order.
+    #[arg(required = true, value_name = "SHARD_OUT")]
+    pub shards: Vec<PathBuf>,
+    /// Output directory of the report.
     #[arg(short = 'o', long = "out", value_name = "OUT")]
     pub out: PathBuf,
     /// Overwrite an earlier experiment's files in OUT.
     #[arg(long)]
     pub force: bool,
+    /// Worker threads (default: all cores); merging drives nothing, it relearns the model.
+    #[arg(long)]
+    pub jobs: Option<usize>,
 }
 
 /// The bundled demo: the paper's Experiment 2 on the generated office, start to finish.
@@ -100,11 +142,20 @@ impl Progress for Bars {
     }
 }
 
+/// Where an experiment keeps its finished units, and whether it is one shard of many.
+struct Units<'a> {
+    store: &'a dyn UnitStore,
+    /// The checkpoint folder to remove once the report is written (a single-machine run).
+    checkpoints: Option<PathBuf>,
+    shard: Option<Shard>,
+}
+
 fn execute(
     config: ExperimentConfig,
     overrides: Overrides,
     jobs: Option<usize>,
     out: &Path,
+    units: Units,
 ) -> anyhow::Result<()> {
     let started = Instant::now();
     let pool = rayon::ThreadPoolBuilder::new()
@@ -114,11 +165,28 @@ fn execute(
     let bars = Bars {
         bar: Mutex::new(None),
     };
-    let result = pool.install(|| run_experiment(config, overrides, &bars))?;
+    let result =
+        pool.install(|| run_experiment_in(config, overrides, &bars, units.store, units.shard))?;
     if let Some(b) = bars.bar.lock().unwrap_or_else(|e| e.into_inner()).take() {
         b.finish();
     }
+    let Some(result) = result else {
+        let shard = units.shard.expect("only a shard has no result");
+        println!(
+            "shard {shard}: its evaluation runs are in {}; make the report with \
+             `appeal experiment merge OUT_1 … OUT_{} -o OUT`; {:.1} s",
+            out.join(CHECKPOINT_DIR).display(),
+            shard.n,
+            started.elapsed().as_secs_f64()
+        );
+        return Ok(());
+    };
     write_report(&result, out)?;
+    if let Some(dir) = units.checkpoints {
+        // The report holds everything now; a later --resume has nothing to continue.
+        std::fs::remove_dir_all(&dir)
+            .with_context(|| format!("cannot remove {}", dir.display()))?;
+    }
     print_summary(&result);
     println!(
         "report: {} (and report.html, times.csv, {}summary.json); {:.1} s",
@@ -206,8 +274,24 @@ fn print_summary(r: &ExperimentResult) {
 }
 
 pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
-    check_output(&args.out, args.force)?;
-    let mut config = ExperimentConfig::load(&args.config)?;
+    if let Some(ExperimentAction::Merge(m)) = args.action {
+        return merge(m);
+    }
+    let (Some(file), Some(out)) = (&args.config, &args.out) else {
+        bail!("appeal experiment needs FILE and -o OUT");
+    };
+    let checkpoints = CheckpointDir::path(out);
+    if !args.resume {
+        check_output(out, args.force)?;
+        if checkpoints.exists() && !args.force {
+            bail!(
+                "{} holds the checkpoints of an unfinished run: pass --resume to continue it, or \
+                 --force to start over",
+                checkpoints.display()
+            );
+        }
+    }
+    let mut config = ExperimentConfig::load(file)?;
     if let (Some(map), Some(goals)) = (&args.map, &args.goals) {
         config.scenario.map = Some(map.clone());
         config.scenario.goals = Some(goals.clone());
@@ -228,14 +312,56 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
         )),
         None => None,
     };
+    let bytes = std::fs::read(file).with_context(|| format!("cannot read {}", file.display()))?;
+    let mut resolved = config.clone();
+    if let Some(seed) = args.seed {
+        resolved.seed = seed;
+    }
+    let manifest = Manifest::new(&bytes, &resolved, model.as_ref(), args.shard);
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let store = if args.resume {
+        CheckpointDir::resume(out, &manifest)?
+    } else {
+        CheckpointDir::create(out, manifest)?
+    };
+    execute(
+        resolved,
+        Overrides { seed: None, model },
+        args.jobs,
+        out,
+        Units {
+            store: &store,
+            checkpoints: args.shard.is_none().then_some(checkpoints),
+            shard: args.shard,
+        },
+    )
+}
+
+/// `appeal experiment merge`: the report of N shards.
+fn merge(args: MergeArgs) -> anyhow::Result<()> {
+    check_output(&args.out, args.force)?;
+    let store = MergeStore::open(&args.shards)?;
+    let first = &store.shards[0];
+    let config = first.manifest.config(&first.dir)?;
+    let model = match &first.manifest.model_origin {
+        Some(origin) => {
+            let path = first.dir.join("model.json");
+            let tree = appeal_learn::ModelTree::load(&path)
+                .with_context(|| format!("cannot load {}", path.display()))?;
+            Some((tree, origin.clone()))
+        }
+        None => None,
+    };
     execute(
         config,
-        Overrides {
-            seed: args.seed,
-            model,
-        },
+        Overrides { seed: None, model },
         args.jobs,
         &args.out,
+        Units {
+            store: &store,
+            checkpoints: None,
+            shard: None,
+        },
     )
 }
 
@@ -264,5 +390,10 @@ pub fn demo(args: DemoArgs) -> anyhow::Result<()> {
         },
         args.jobs,
         &args.out,
+        Units {
+            store: &NoStore,
+            checkpoints: None,
+            shard: None,
+        },
     )
 }

@@ -115,12 +115,14 @@ fn episode(scenario: &Scenario, opts: &CollectOptions, e: u64) -> Result<Episode
     })
 }
 
-struct EpisodeOut {
-    examples: Vec<ApproachRecord>,
-    failed_approaches: usize,
-    tasks: usize,
-    failed_tasks: usize,
-    seconds: f64,
+/// What one episode produced: the unit a collection checkpoints.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct EpisodeOut {
+    pub examples: Vec<ApproachRecord>,
+    pub failed_approaches: usize,
+    pub tasks: usize,
+    pub failed_tasks: usize,
+    pub seconds: f64,
 }
 
 /// Collects `opts.examples` examples; `progress` gets the number collected so far.
@@ -129,6 +131,19 @@ pub fn collect(
     opts: &CollectOptions,
     progress: impl Fn(usize) + Sync,
 ) -> Result<Collection, MissionError> {
+    collect_with(scenario, opts, progress, |_| Ok(None), |_, _| Ok(()))
+}
+
+/// [`collect`] with a store of finished episodes: `load(e)` gives episode `e` if it was kept (it is
+/// then not driven again), `save(e, out)` keeps a freshly driven one. Episodes are deterministic,
+/// so the collection is the same whichever were loaded.
+pub fn collect_with<E: From<MissionError> + Send>(
+    scenario: &Scenario,
+    opts: &CollectOptions,
+    progress: impl Fn(usize) + Sync,
+    load: impl Fn(u64) -> Result<Option<EpisodeOut>, E> + Sync,
+    save: impl Fn(u64, &EpisodeOut) -> Result<(), E> + Sync,
+) -> Result<Collection, E> {
     let mut out = Collection {
         examples: Vec::with_capacity(opts.examples),
         failed_approaches: 0,
@@ -141,9 +156,16 @@ pub fn collect(
     while out.examples.len() < opts.examples {
         let batch: Vec<u64> = (next..next + opts.batch as u64).collect();
         next += opts.batch as u64;
-        let results: Vec<Result<EpisodeOut, MissionError>> = batch
+        let results: Vec<Result<EpisodeOut, E>> = batch
             .par_iter()
-            .map(|&e| episode(scenario, opts, e))
+            .map(|&e| match load(e)? {
+                Some(kept) => Ok(kept),
+                None => {
+                    let out = episode(scenario, opts, e)?;
+                    save(e, &out)?;
+                    Ok(out)
+                }
+            })
             .collect();
         for r in results {
             let r = r?;

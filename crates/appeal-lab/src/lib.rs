@@ -2,12 +2,14 @@
 //!
 //! Contents:
 //! - [`scenario`]: a map, goals, the simulated world and the execution layer's world model.
+//! - [`atomic`]: every output file is written whole or not at all.
 //! - [`collect`]: training data from RANDOM expansions between random goals.
 //! - [`experiment`]: the paper's experiments — collect, learn, evaluate, test, report.
 //! - [`mission`]: one robot driving a goal sequence with one expansion policy.
 //! - [`stats`]: the randomized paired t-test (Cohen 1995), the paired t-test, confidence intervals,
 //!   and the table of pairwise significance probabilities (the paper's Table 1).
 
+pub mod atomic;
 pub mod collect;
 pub mod experiment;
 pub mod mission;

@@ -5,9 +5,11 @@
 use crate::mission::MissionResult;
 use crate::scenario::Scenario;
 use appeal_agent::domain::ExpansionRecord;
+use appeal_agent::{Candidate, Choice};
 use appeal_core::Vec2;
 use appeal_map::Goal;
 use appeal_viz::{Colour, LegendEntry, MapPicture, Stroke, VizError, palette};
+use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// The colour of an expansion distance: 1 m blue, 2 m green, 4 m red (others purple).
@@ -62,10 +64,36 @@ pub fn draw_mission(pic: &mut MapPicture, result: &MissionResult) -> Result<(), 
     Ok(())
 }
 
+/// What a picture of one MDPgoto decision shows: plain data, so an experiment can keep it in a
+/// checkpoint (an [`ExpansionRecord`] holds the planner's whole path index).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Decision {
+    pub now: std::time::Duration,
+    pub pose: appeal_core::Pose2,
+    /// The optimal path's points from the pose to the goal.
+    pub path: Vec<Vec2>,
+    pub candidates: Vec<Candidate>,
+    pub chosen: Candidate,
+    pub choice: Option<Choice>,
+}
+
+impl From<&ExpansionRecord> for Decision {
+    fn from(x: &ExpansionRecord) -> Self {
+        Decision {
+            now: x.now,
+            pose: x.pose,
+            path: x.path.points().to_vec(),
+            candidates: x.candidates.clone(),
+            chosen: x.chosen,
+            choice: x.choice.clone(),
+        }
+    }
+}
+
 /// Draws one decision: every candidate's target (hollow) and the projected sequence of end
 /// points the policy chose (filled, joined), if the policy projected.
-pub fn draw_decision(pic: &mut MapPicture, decision: &ExpansionRecord) -> Result<(), VizError> {
-    pic.polyline(decision.path.points(), Stroke::new(Colour::GREY, 1))?;
+pub fn draw_decision(pic: &mut MapPicture, decision: &Decision) -> Result<(), VizError> {
+    pic.polyline(&decision.path, Stroke::new(Colour::GREY, 1))?;
     for c in &decision.candidates {
         pic.circle(
             c.target,
@@ -116,7 +144,7 @@ pub fn save_mission_picture(
     let mut legend = expansion_legend();
     legend.push(LegendEntry::line("pose estimate", Colour::GREY));
     if let Some(d) = decision {
-        draw_decision(&mut pic, d)?;
+        draw_decision(&mut pic, &Decision::from(d))?;
         legend.push(LegendEntry::line(
             format!(
                 "projection at t = {:.1} s: ApproachPoint end points",

@@ -26,6 +26,6 @@ pub use colour::{Colour, palette, viridis};
 pub use error::VizError;
 pub use layers::{ClearanceStyle, clearance_layer, occupancy_layer, segmentation_layer};
 pub use picture::{
-    Corner, LegendEntry, LegendMark, MapPicture, Scale, Stroke, TextStyle, save_png,
+    Corner, LegendEntry, LegendMark, MapPicture, Scale, Stroke, TextStyle, png_bytes, save_png,
     segmentation_legend,
 };

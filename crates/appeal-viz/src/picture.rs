@@ -631,6 +631,11 @@ impl MapPicture {
     pub fn save_png(&self, path: &Path) -> Result<(), VizError> {
         save_png(&self.img, path)
     }
+
+    /// The picture as PNG bytes (for writers that put the file in place themselves, atomically).
+    pub fn png_bytes(&self) -> Result<Vec<u8>, VizError> {
+        png_bytes(&self.img)
+    }
 }
 
 /// The legend of a segmentation picture: the three classes with their share of the free area.
@@ -665,6 +670,17 @@ pub fn save_png(img: &RgbImage, path: &Path) -> Result<(), VizError> {
             path: path.to_path_buf(),
             source,
         })
+}
+
+/// An image as PNG bytes.
+pub fn png_bytes(img: &RgbImage) -> Result<Vec<u8>, VizError> {
+    let mut out = std::io::Cursor::new(Vec::new());
+    img.write_to(&mut out, image::ImageFormat::Png)
+        .map_err(|source| VizError::Save {
+            path: "(in memory)".into(),
+            source,
+        })?;
+    Ok(out.into_inner())
 }
 
 pub(crate) fn font_style(st: &TextStyle) -> plotters::style::TextStyle<'static> {

@@ -7,12 +7,14 @@
 //! are compared only on the tasks every method completed, and not at all when one fails more
 //! than `stats.max_failure_rate` of its tasks (see [`pipeline`]).
 
+pub mod checkpoint;
 pub mod config;
 pub mod pipeline;
+pub mod record;
 pub mod report;
 
 pub use config::{ExperimentConfig, ExperimentConfigError};
 pub use pipeline::{
     Comparison, ExperimentError, ExperimentResult, Overrides, Progress, Silent, Stage,
-    run_experiment,
+    run_experiment, run_experiment_in,
 };

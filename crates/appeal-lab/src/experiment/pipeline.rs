@@ -15,9 +15,11 @@
 //! fails more than `stats.max_failure_rate` of its tasks, or fewer than 2 pairs are left, the
 //! comparison is withheld altogether ([`Comparison::withheld`]).
 
+use super::checkpoint::{CheckpointError, NoStore, Shard, UnitStore};
 use super::config::ExperimentConfig;
-use crate::collect::{CollectOptions, collect, dataset, derive_seed};
-use crate::mission::{MissionError, MissionOptions, MissionResult, run_mission};
+use super::record::RunRecord;
+use crate::collect::{CollectOptions, collect_with, dataset, derive_seed};
+use crate::mission::{MissionError, MissionOptions, run_mission};
 use crate::scenario::{Scenario, ScenarioError};
 use crate::stats::{
     Better, Bootstrap, Interval, PairwiseTable, RandomizedConfig, StatsError, improvement_percent,
@@ -57,6 +59,8 @@ pub enum ExperimentError {
     TooFewGoals(usize),
     #[error("data collection produced {0} examples; too few to learn from")]
     TooFewExamples(usize),
+    #[error("checkpoint: {0}")]
+    Checkpoint(#[from] CheckpointError),
 }
 
 impl From<ScenarioError> for ExperimentError {
@@ -119,7 +123,7 @@ pub struct EvalRun {
     pub method: PolicySpec,
     pub run: usize,
     pub seed: u64,
-    pub result: MissionResult,
+    pub result: RunRecord,
 }
 
 /// The summary of one method.
@@ -267,10 +271,24 @@ pub fn tour(config: &ExperimentConfig, scenario: &Scenario) -> Result<Vec<usize>
 
 /// Runs an experiment.
 pub fn run_experiment(
-    mut config: ExperimentConfig,
+    config: ExperimentConfig,
     overrides: Overrides,
     progress: &dyn Progress,
 ) -> Result<ExperimentResult, ExperimentError> {
+    let result = run_experiment_in(config, overrides, progress, &NoStore, None)?;
+    Ok(result.expect("an experiment without a shard has every run"))
+}
+
+/// Runs an experiment with its finished units kept in (and taken from) `store`. With a `shard`
+/// only that shard's evaluation runs are driven (collection and learning are whole: see
+/// [`checkpoint`](super::checkpoint)) and there is no result: the merge of the shards makes it.
+pub fn run_experiment_in(
+    mut config: ExperimentConfig,
+    overrides: Overrides,
+    progress: &dyn Progress,
+    store: &dyn UnitStore,
+    shard: Option<Shard>,
+) -> Result<Option<ExperimentResult>, ExperimentError> {
     if let Some(seed) = overrides.seed {
         config.seed = seed;
     }
@@ -305,9 +323,13 @@ pub fn run_experiment(
                 None => None,
             };
             progress.stage(Stage::Collect, opts.examples as u64);
-            let collection = collect(simulator.as_ref().unwrap_or(&scenario), &opts, |n| {
-                progress.set(n as u64)
-            })?;
+            let collection = collect_with(
+                simulator.as_ref().unwrap_or(&scenario),
+                &opts,
+                |n| progress.set(n as u64),
+                |e| store.episode(e).map_err(ExperimentError::from),
+                |e, out| store.save_episode(e, out).map_err(ExperimentError::from),
+            )?;
             if collection.examples.len() < 10 {
                 return Err(ExperimentError::TooFewExamples(collection.examples.len()));
             }
@@ -317,13 +339,18 @@ pub fn run_experiment(
             (collection.examples, model)
         }
     };
+    store.model(&model.tree.to_json())?;
     let cost: Arc<dyn CostModel> =
         Arc::new(LearnedModel::from_tree(model.tree.clone(), &model.origin)?);
 
-    // 3. Evaluation: every method drives the closed tour `runs` times.
+    // 3. Evaluation: every method drives the closed tour `runs` times (a shard: its share).
     let jobs: Vec<(usize, usize)> = (0..config.evaluate.methods.len())
         .flat_map(|m| (0..config.evaluate.runs).map(move |r| (m, r)))
+        .enumerate()
+        .filter(|(i, _)| shard.is_none_or(|s| s.owns(*i)))
+        .map(|(_, job)| job)
         .collect();
+    let default_index = scenario.world.config().default_index();
     progress.stage(Stage::Evaluate, jobs.len() as u64);
     let done = std::sync::atomic::AtomicU64::new(0);
     let options = MissionOptions {
@@ -335,6 +362,19 @@ pub fn run_experiment(
         .map(|&(m, r)| {
             let method = config.evaluate.methods[m];
             let seed = derive_seed(config.seed, 1000 + r as u64);
+            let done_unit = |result| {
+                let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+                progress.set(n);
+                Ok(EvalRun {
+                    method,
+                    run: r,
+                    seed,
+                    result,
+                })
+            };
+            if let Some(kept) = store.run(m, r)? {
+                return done_unit(kept);
+            }
             let policy = method
                 .build(
                     &scenario.world,
@@ -344,23 +384,21 @@ pub fn run_experiment(
                 )
                 .map_err(|source| ExperimentError::Policy { method, source })?;
             let result = run_mission(&scenario, &closed, policy, seed, &options, |_| {})?;
-            let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-            progress.set(n);
-            Ok(EvalRun {
-                method,
-                run: r,
-                seed,
-                result,
-            })
+            let record = RunRecord::of(&result, default_index);
+            store.save_run(m, r, &record)?;
+            done_unit(record)
         })
         .collect();
     let runs: Vec<EvalRun> = runs.into_iter().collect::<Result<_, _>>()?;
+    if shard.is_some() {
+        return Ok(None);
+    }
 
     // 4. Statistics.
     progress.stage(Stage::Statistics, 1);
     let (summaries, comparison, table) = statistics(&config, &runs, tour.len())?;
     progress.set(1);
-    Ok(ExperimentResult {
+    Ok(Some(ExperimentResult {
         config,
         scenario,
         tour,
@@ -370,7 +408,7 @@ pub fn run_experiment(
         summaries,
         comparison,
         table,
-    })
+    }))
 }
 
 /// Learns the cost model from the examples, holding out a test set.
@@ -589,7 +627,7 @@ fn statistics(
                     .flat_map(|r| &r.result.reports)
                     .map(|t| t.recoveries)
                     .sum(),
-                approaches: mine.iter().map(|r| r.result.approaches.len()).sum(),
+                approaches: mine.iter().map(|r| r.result.approaches).sum(),
             })
         })
         .collect::<Result<Vec<_>, StatsError>>()?;

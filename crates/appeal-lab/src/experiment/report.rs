@@ -13,7 +13,6 @@
 use super::pipeline::{EvalRun, ExperimentResult, reasons_text};
 use crate::collect::write_csv;
 use crate::pictures::{draw_decision, draw_goals};
-use appeal_core::Vec2;
 use appeal_viz::{
     Bar, Colour, LegendEntry, MapPicture, Stroke, VizError, bar_chart_with_errors, palette,
 };
@@ -69,7 +68,7 @@ pub fn check_output(dir: &Path, force: bool) -> Result<(), ReportError> {
 }
 
 fn write(path: &Path, bytes: impl AsRef<[u8]>) -> Result<(), ReportError> {
-    std::fs::write(path, bytes).map_err(|source| ReportError::Write {
+    crate::atomic::write_atomic(path, bytes).map_err(|source| ReportError::Write {
         path: path.to_owned(),
         source,
     })
@@ -214,7 +213,7 @@ fn pictures(result: &ExperimentResult, dir: &Path) -> Result<(), ReportError> {
         result.config.evaluate.runs
     );
     let chart = bar_chart_with_errors(&title, "seconds", &bars, (900, 560))?;
-    appeal_viz::save_png(&chart, &dir.join("times.png"))?;
+    write(&dir.join("times.png"), appeal_viz::png_bytes(&chart)?)?;
 
     // Figures 4/5 (left): the map with the goal points and one trajectory per method.
     let mut pic = MapPicture::occupancy(&sc.grid)?;
@@ -225,14 +224,9 @@ fn pictures(result: &ExperimentResult, dir: &Path) -> Result<(), ReportError> {
             .iter()
             .find(|r| r.method == s.method && r.run == 0)
         {
-            let pts: Vec<Vec2> = run
-                .result
-                .trajectory
-                .iter()
-                .map(|p| p.truth.position())
-                .collect();
+            let pts = &run.result.trajectory;
             if pts.len() > 1 {
-                pic.polyline(&pts, Stroke::new(method_colour(i), 2))?;
+                pic.polyline(pts, Stroke::new(method_colour(i), 2))?;
             }
             legend.push(LegendEntry::line(
                 format!("{} (run 0: {:.0} s)", s.method, run.result.total_seconds()),
@@ -255,32 +249,25 @@ fn pictures(result: &ExperimentResult, dir: &Path) -> Result<(), ReportError> {
         result.config.name
     ))?;
     pic.legend_in_emptiest_corner(&legend, &[Colour::WHITE, palette::UNKNOWN])?;
-    pic.save_png(&dir.join("trajectories.png"))?;
+    write(&dir.join("trajectories.png"), pic.png_bytes()?)?;
 
     // Figure 3: the segmentation the features count cells of.
     let mut seg = MapPicture::segmentation(&sc.grid, sc.world.segmentation())?;
     seg.title("Main-axis clearance segmentation: narrow passages, passages, free passages")?;
-    seg.save_png(&dir.join("segmentation.png"))?;
+    write(&dir.join("segmentation.png"), seg.png_bytes()?)?;
 
     // Figure 2 (right): one projection decision, the first where PROJ chose differently from
     // the default.
-    let default_index = sc.world.config().default_index();
     let decision = result
         .runs
         .iter()
         .filter(|r| matches!(r.method, appeal_agent::PolicySpec::Proj(None)))
-        .flat_map(|r| &r.result.expansions)
-        .find(|x| {
-            x.attempt == 0
-                && x.chosen.index != default_index
-                && x.choice.as_ref().is_some_and(|c| c.projection.is_some())
-        })
+        .find_map(|r| r.result.changed_decision.as_ref())
         .or_else(|| {
             result
                 .runs
                 .iter()
-                .flat_map(|r| &r.result.expansions)
-                .find(|x| x.choice.as_ref().is_some_and(|c| c.projection.is_some()))
+                .find_map(|r| r.result.first_projection.as_ref())
         });
     let mut pp = MapPicture::occupancy(&sc.grid)?;
     if let Some(d) = decision {
@@ -304,7 +291,7 @@ fn pictures(result: &ExperimentResult, dir: &Path) -> Result<(), ReportError> {
     } else {
         pp.title("No projecting method in this experiment")?;
     }
-    pp.save_png(&dir.join("projection.png"))?;
+    write(&dir.join("projection.png"), pp.png_bytes()?)?;
     Ok(())
 }
 

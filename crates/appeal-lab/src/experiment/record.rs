@@ -1,0 +1,55 @@
+//! What an experiment keeps of one evaluation run: exactly what the statistics, the tables and
+//! the pictures read, as plain serializable data. A checkpoint of a finished run is this record in
+//! JSON (floats round-trip exactly), so a resumed or merged experiment reports byte for byte what
+//! an uninterrupted one does.
+
+use crate::mission::MissionResult;
+use crate::pictures::Decision;
+use appeal_agent::TaskReport;
+use appeal_core::Vec2;
+use serde::{Deserialize, Serialize};
+
+/// One evaluation run of one method, reduced to what the report uses.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunRecord {
+    /// The task reports, in tour order.
+    pub reports: Vec<TaskReport>,
+    /// ApproachPoints executed.
+    pub approaches: usize,
+    /// The true positions driven.
+    pub trajectory: Vec<Vec2>,
+    /// The first policy decision (attempt 0) that projected and chose other than the default.
+    pub changed_decision: Option<Decision>,
+    /// The first decision that projected at all.
+    pub first_projection: Option<Decision>,
+}
+
+impl RunRecord {
+    /// The record of a mission; `default_index` is the default expansion's candidate index.
+    pub fn of(result: &MissionResult, default_index: usize) -> Self {
+        let projected = |x: &&appeal_agent::domain::ExpansionRecord| {
+            x.choice.as_ref().is_some_and(|c| c.projection.is_some())
+        };
+        RunRecord {
+            reports: result.reports.clone(),
+            approaches: result.approaches.len(),
+            trajectory: result
+                .trajectory
+                .iter()
+                .map(|p| p.truth.position())
+                .collect(),
+            changed_decision: result
+                .expansions
+                .iter()
+                .filter(projected)
+                .find(|x| x.attempt == 0 && x.chosen.index != default_index)
+                .map(Decision::from),
+            first_projection: result.expansions.iter().find(projected).map(Decision::from),
+        }
+    }
+
+    /// Sum of the task times, s.
+    pub fn total_seconds(&self) -> f64 {
+        self.reports.iter().map(|r| r.seconds).sum()
+    }
+}
