@@ -2,8 +2,11 @@
 
 use super::common::{ScenarioArgs, write_file};
 use anyhow::{Context, bail};
-use appeal_lab::collect::{CollectOptions, collect, write_csv};
+use appeal_lab::collect::{CollectOptions, collect_with, write_csv};
+use appeal_lab::collect_store::{CollectManifest, EpisodeStore};
+use appeal_lab::experiment::checkpoint::sha256_hex;
 use indicatif::{ProgressBar, ProgressStyle};
+use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -42,6 +45,38 @@ pub struct CollectArgs {
     /// Overwrite existing output files.
     #[arg(long)]
     pub force: bool,
+    /// Continue the killed collection of OUT from its checkpoints (OUT.checkpoints/, one file per
+    /// finished episode): the data set is the one an uninterrupted run writes. Refused when the
+    /// options, input files or version differ.
+    #[arg(long, conflicts_with = "force")]
+    pub resume: bool,
+}
+
+/// The options and the SHA-256 of every input file: what a resumed collection must share.
+fn inputs(args: &CollectArgs) -> anyhow::Result<BTreeMap<String, String>> {
+    let mut m = BTreeMap::from([
+        ("examples".to_string(), args.examples.to_string()),
+        (
+            "tasks_per_episode".into(),
+            args.tasks_per_episode.to_string(),
+        ),
+        ("seed".into(), args.seed.to_string()),
+        ("office_seed".into(), args.scenario.office_seed.to_string()),
+    ]);
+    let s = &args.scenario;
+    for (name, file) in [
+        ("map", &s.map),
+        ("goals", &s.goals),
+        ("world", &s.world),
+        ("sim", &s.sim),
+        ("config", &s.config),
+    ] {
+        if let Some(p) = file {
+            let bytes = std::fs::read(p).with_context(|| format!("cannot read {}", p.display()))?;
+            m.insert(format!("{name} (SHA-256)"), sha256_hex(bytes));
+        }
+    }
+    Ok(m)
 }
 
 pub fn run(args: CollectArgs) -> anyhow::Result<()> {
@@ -52,9 +87,19 @@ pub fn run(args: CollectArgs) -> anyhow::Result<()> {
         bail!("--tasks-per-episode must be at least 1");
     }
     let log_path = args.out.with_extension("jsonl");
-    for p in [&args.out, &log_path] {
-        if p.exists() && !args.force {
-            bail!("{} exists; pass --force to overwrite it", p.display());
+    let checkpoints = EpisodeStore::path(&args.out);
+    if !args.resume {
+        for p in [&args.out, &log_path] {
+            if p.exists() && !args.force {
+                bail!("{} exists; pass --force to overwrite it", p.display());
+            }
+        }
+        if checkpoints.exists() && !args.force {
+            bail!(
+                "{} holds the checkpoints of an unfinished collection: pass --resume to continue \
+                 it, or --force to start over",
+                checkpoints.display()
+            );
         }
     }
     if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
@@ -80,23 +125,35 @@ pub fn run(args: CollectArgs) -> anyhow::Result<()> {
         .num_threads(args.jobs.unwrap_or(0))
         .build()
         .context("cannot start worker threads")?;
-    let collection = pool.install(|| collect(&scenario, &opts, |n| bar.set_position(n as u64)))?;
+    let manifest = CollectManifest::new(inputs(&args)?);
+    let store = if args.resume {
+        EpisodeStore::resume(&args.out, &manifest)?
+    } else {
+        EpisodeStore::create(&args.out, &manifest)?
+    };
+    let collection = pool.install(|| {
+        collect_with(
+            &scenario,
+            &opts,
+            |n| bar.set_position(n as u64),
+            |e| Ok::<_, anyhow::Error>(store.episode(e)?),
+            |e, out| Ok(store.save_episode(e, out)?),
+        )
+    })?;
     bar.finish_and_clear();
     let wall = started.elapsed().as_secs_f64();
 
     let mut csv = Vec::new();
     write_csv(&collection.examples, &mut csv)?;
     write_file(&args.out, csv)?;
-    let mut log = std::io::BufWriter::new(
-        std::fs::File::create(&log_path)
-            .with_context(|| format!("cannot write {}", log_path.display()))?,
-    );
+    let mut log = Vec::new();
     for a in &collection.examples {
         serde_json::to_writer(&mut log, a)?;
         writeln!(log)?;
     }
-    log.flush()
-        .with_context(|| format!("cannot write {}", log_path.display()))?;
+    write_file(&log_path, log)?;
+    // Both files are whole now; nothing is left to resume.
+    store.remove()?;
     println!(
         "{} examples from {} episodes ({} tasks, {} failed; {} ApproachPoints failed completely), \
          {:.0} s simulated in {:.1} s ({:.0}× real time)",

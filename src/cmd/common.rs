@@ -115,7 +115,8 @@ pub fn prepare_out_dir(dir: &Path, files: &[&str], force: bool) -> anyhow::Resul
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))
 }
 
-/// Writes a file, naming it in the error.
+/// Writes a file atomically (a kill leaves the old file or the new one), naming it in the error.
 pub fn write_file(path: &Path, contents: impl AsRef<[u8]>) -> anyhow::Result<()> {
-    std::fs::write(path, contents).with_context(|| format!("cannot write {}", path.display()))
+    appeal_lab::atomic::write_atomic(path, contents)
+        .with_context(|| format!("cannot write {}", path.display()))
 }

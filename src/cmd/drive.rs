@@ -235,10 +235,8 @@ pub fn run(args: DriveArgs) -> anyhow::Result<()> {
         bumps.len(),
     );
 
-    fs::write(&outputs[2], sim.to_toml_string())
-        .with_context(|| format!("cannot write {}", outputs[2].display()))?;
-    fs::write(&outputs[3], serde_json::to_string_pretty(&behaviour)?)
-        .with_context(|| format!("cannot write {}", outputs[3].display()))?;
+    super::common::write_file(&outputs[2], sim.to_toml_string())?;
+    super::common::write_file(&outputs[3], serde_json::to_string_pretty(&behaviour)?)?;
     let title = format!(
         "appeal drive: {verdict} after {total:.1} s (seed {})",
         args.seed
@@ -320,8 +318,7 @@ impl Trajectory<'_> {
             ],
             Corner::TopRight,
         )?;
-        pic.save_png(path)?;
-        Ok(())
+        super::common::write_file(path, pic.png_bytes()?)
     }
 }
 

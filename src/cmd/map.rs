@@ -370,7 +370,7 @@ fn render(args: RenderArgs) -> anyhow::Result<()> {
         ],
     )?;
     picture.title(args.title.as_deref().unwrap_or(&title))?;
-    picture.save_png(&args.output)?;
+    super::common::write_file(&args.output, picture.png_bytes()?)?;
     println!(
         "wrote {} ({} × {} px, {:?} layer)",
         args.output.display(),

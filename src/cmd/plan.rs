@@ -164,7 +164,7 @@ pub fn run(args: PlanArgs) -> anyhow::Result<()> {
             ],
             Corner::TopRight,
         )?;
-        pic.save_png(out)?;
+        super::common::write_file(out, pic.png_bytes()?)?;
         println!("picture: {}", out.display());
     }
     Ok(())

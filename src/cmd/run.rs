@@ -1,7 +1,6 @@
 //! `appeal run`: a mission through the simulator with one expansion policy.
 
 use super::common::{ScenarioArgs, parse_sequence, prepare_out_dir, write_file};
-use anyhow::Context;
 use appeal_agent::{PolicySpec, PolicyStats, ProjectionMode, TaskReport};
 use appeal_lab::pictures::save_mission_picture;
 use appeal_lab::{MissionOptions, run_mission};
@@ -162,16 +161,12 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         serde_json::to_string_pretty(&summary)?,
     )?;
     let log_path = args.out.join("approach_points.jsonl");
-    let mut log = std::io::BufWriter::new(
-        std::fs::File::create(&log_path)
-            .with_context(|| format!("cannot write {}", log_path.display()))?,
-    );
+    let mut log = Vec::new();
     for a in &result.approaches {
         serde_json::to_writer(&mut log, a)?;
         writeln!(log)?;
     }
-    log.flush()
-        .with_context(|| format!("cannot write {}", log_path.display()))?;
+    write_file(&log_path, log)?;
     write_file(&args.out.join("plan.txt"), result.plans.join("\n"))?;
     write_file(
         &args.out.join("config.json"),

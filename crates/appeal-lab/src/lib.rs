@@ -11,6 +11,7 @@
 
 pub mod atomic;
 pub mod collect;
+pub mod collect_store;
 pub mod experiment;
 pub mod mission;
 pub mod pictures;

@@ -156,7 +156,7 @@ pub fn save_mission_picture(
     draw_goals(&mut pic, &scenario.goals)?;
     pic.title(title)?;
     pic.legend_in_emptiest_corner(&legend, &[Colour::WHITE, palette::UNKNOWN])?;
-    pic.save_png(path)
+    save_png(&pic, path)
 }
 
 /// Metres of map shown around a failed task's trajectory in its picture.
@@ -251,5 +251,10 @@ pub fn save_failure_picture(
         LegendEntry::dot("goal", Colour::ORANGE),
     ];
     pic.legend_in_emptiest_corner(&legend, &[Colour::WHITE, palette::UNKNOWN])?;
-    pic.save_png(path)
+    save_png(&pic, path)
+}
+
+/// Writes a picture atomically (see [`crate::atomic`]).
+fn save_png(pic: &MapPicture, path: &Path) -> Result<(), VizError> {
+    crate::atomic::write_atomic(path, pic.png_bytes()?).map_err(|e| VizError::write(path, e))
 }

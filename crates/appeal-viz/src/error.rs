@@ -33,6 +33,14 @@ pub enum VizError {
 }
 
 impl VizError {
+    /// Writing a picture's bytes to `path` failed.
+    pub fn write(path: &std::path::Path, e: std::io::Error) -> VizError {
+        VizError::Save {
+            path: path.to_owned(),
+            source: image::ImageError::IoError(e),
+        }
+    }
+
     pub(crate) fn draw(what: &'static str, e: impl std::fmt::Display) -> VizError {
         VizError::Draw {
             what,

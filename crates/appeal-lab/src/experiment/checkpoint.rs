@@ -54,7 +54,7 @@ pub enum CheckpointError {
     )]
     Mismatch {
         path: PathBuf,
-        field: &'static str,
+        field: String,
         theirs: String,
         ours: String,
     },
@@ -246,7 +246,7 @@ pub struct CheckpointDir {
     pub manifest: Manifest,
 }
 
-fn write_json(path: &Path, value: &impl Serialize) -> Result<(), CheckpointError> {
+pub(crate) fn write_json(path: &Path, value: &impl Serialize) -> Result<(), CheckpointError> {
     let text = serde_json::to_string(value).map_err(|e| CheckpointError::Parse {
         path: path.to_owned(),
         message: e.to_string(),
@@ -257,7 +257,9 @@ fn write_json(path: &Path, value: &impl Serialize) -> Result<(), CheckpointError
     })
 }
 
-fn read_json<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<Option<T>, CheckpointError> {
+pub(crate) fn read_json<T: for<'de> Deserialize<'de>>(
+    path: &Path,
+) -> Result<Option<T>, CheckpointError> {
     let text = match std::fs::read_to_string(path) {
         Ok(t) => t,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
@@ -276,7 +278,7 @@ fn read_json<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<Option<T>, Che
         })
 }
 
-fn mkdir(dir: &Path) -> Result<(), CheckpointError> {
+pub(crate) fn mkdir(dir: &Path) -> Result<(), CheckpointError> {
     std::fs::create_dir_all(dir).map_err(|source| CheckpointError::Write {
         path: dir.to_owned(),
         source,
@@ -311,7 +313,7 @@ impl CheckpointDir {
         let dir = Self::path(out);
         let path = dir.join(MANIFEST);
         let manifest: Manifest =
-            read_json(&path)?.ok_or_else(|| CheckpointError::NoCheckpoint(out.to_owned()))?;
+            read_json(&path)?.ok_or_else(|| CheckpointError::NoCheckpoint(path.clone()))?;
         Ok(CheckpointDir { dir, manifest })
     }
 
@@ -321,7 +323,7 @@ impl CheckpointDir {
         if let Some((field, theirs, ours)) = cp.manifest.differs(ours, true) {
             return Err(CheckpointError::Mismatch {
                 path: cp.dir.join(MANIFEST),
-                field,
+                field: field.into(),
                 theirs,
                 ours,
             });
@@ -392,7 +394,7 @@ impl MergeStore {
             if let Some((field, theirs, ours)) = cp.manifest.differs(&first.manifest, false) {
                 return Err(CheckpointError::Mismatch {
                     path: cp.dir.join(MANIFEST),
-                    field,
+                    field: field.into(),
                     theirs,
                     ours: format!("{ours} in {}", first.dir.join(MANIFEST).display()),
                 });
