@@ -256,3 +256,72 @@ fn resume_refuses_another_experiment_and_a_fresh_run_keeps_the_checkpoint() {
         "experiment file (SHA-256)",
     );
 }
+
+#[test]
+fn a_killed_collection_resumes_to_the_same_data_set() {
+    let work = tempfile::tempdir().unwrap();
+    let data = |name: &str| work.path().join(name).join("data.csv");
+    let args = |out: &Path| {
+        [
+            "collect",
+            "--examples",
+            "60",
+            "--tasks-per-episode",
+            "2",
+            "--seed",
+            "3",
+            "-o",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .chain([out.to_str().unwrap().to_owned()])
+        .collect::<Vec<String>>()
+    };
+    let run = |out: &Path, extra: &[&str]| {
+        let mut a: Vec<String> = args(out);
+        a.extend(extra.iter().map(|s| s.to_string()));
+        let a: Vec<&str> = a.iter().map(String::as_str).collect();
+        spawn(&a)
+    };
+    let reference = data("reference");
+    finish(run(&reference, &[]));
+    let out = data("resumed");
+    let checkpoints = work.path().join("resumed/data.csv.checkpoints");
+    let mut seed = 7;
+    let mut kills = 0;
+    for _ in 0..3 {
+        let before = walk(&checkpoints);
+        let extra: &[&str] = if checkpoints.join("manifest.json").exists() {
+            &["--resume"]
+        } else {
+            &[]
+        };
+        let mut child = run(&out, extra);
+        let waited = std::time::Instant::now();
+        while walk(&checkpoints) <= before.max(1)
+            && child.try_wait().unwrap().is_none()
+            && waited.elapsed() < Duration::from_secs(120)
+        {
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        std::thread::sleep(Duration::from_millis(next(&mut seed) % 300));
+        if child.try_wait().unwrap().is_some() {
+            break;
+        }
+        child.kill().unwrap();
+        child.wait().unwrap();
+        kills += 1;
+    }
+    assert!(kills >= 1, "the collection was never killed");
+    finish(run(&out, &["--resume"]));
+    for ext in ["csv", "jsonl"] {
+        let (a, b) = (reference.with_extension(ext), out.with_extension(ext));
+        assert!(
+            std::fs::read(&a).unwrap() == std::fs::read(&b).unwrap(),
+            "{} differs from {}",
+            b.display(),
+            a.display()
+        );
+    }
+    assert!(!checkpoints.exists());
+}
