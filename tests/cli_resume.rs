@@ -36,10 +36,12 @@ fn finish(child: Child) {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
-/// A folder with the experiment file, and the output of one uninterrupted run in it.
-fn reference() -> &'static (tempfile::TempDir, PathBuf, PathBuf) {
-    static REF: OnceLock<(tempfile::TempDir, PathBuf, PathBuf)> = OnceLock::new();
+/// A folder with the experiment file, the output of one uninterrupted run in it, and how long
+/// that run took (kill delays scale with it, so fast and slow machines both kill mid-run).
+fn reference() -> &'static (tempfile::TempDir, PathBuf, PathBuf, Duration) {
+    static REF: OnceLock<(tempfile::TempDir, PathBuf, PathBuf, Duration)> = OnceLock::new();
     REF.get_or_init(|| {
+        let started = std::time::Instant::now();
         let dir = tempfile::tempdir().unwrap();
         let file = dir.path().join("tiny.toml");
         std::fs::write(&file, TINY).unwrap();
@@ -50,7 +52,7 @@ fn reference() -> &'static (tempfile::TempDir, PathBuf, PathBuf) {
             "-o",
             out.to_str().unwrap(),
         ]));
-        (dir, file, out)
+        (dir, file, out, started.elapsed())
     })
 }
 
@@ -91,7 +93,8 @@ fn next(state: &mut u64) -> u64 {
 
 #[test]
 fn killed_and_resumed_runs_write_the_uninterrupted_report() {
-    let (_dir, file, reference) = reference();
+    let (_dir, file, reference, took) = reference();
+    let span = (took.as_millis() as u64 / 4).max(50);
     let work = tempfile::tempdir().unwrap();
     let out = work.path().join("out");
     let (file, out_s) = (file.to_str().unwrap(), out.to_str().unwrap());
@@ -114,7 +117,7 @@ fn killed_and_resumed_runs_write_the_uninterrupted_report() {
         {
             std::thread::sleep(Duration::from_millis(10));
         }
-        std::thread::sleep(Duration::from_millis(next(&mut seed) % 600));
+        std::thread::sleep(Duration::from_millis(next(&mut seed) % span));
         if child.try_wait().unwrap().is_some() {
             break;
         }
@@ -152,7 +155,7 @@ fn walk(dir: &Path) -> usize {
 
 #[test]
 fn three_shards_merge_into_the_single_machine_report() {
-    let (_dir, file, reference) = reference();
+    let (_dir, file, reference, _) = reference();
     let work = tempfile::tempdir().unwrap();
     let outs: Vec<PathBuf> = (1..=3)
         .map(|k| work.path().join(format!("shard{k}")))
