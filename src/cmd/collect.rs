@@ -125,6 +125,10 @@ pub fn run(args: CollectArgs) -> anyhow::Result<()> {
         .num_threads(args.jobs.unwrap_or(0))
         .build()
         .context("cannot start worker threads")?;
+    let dir = args.out.parent().filter(|d| !d.as_os_str().is_empty());
+    let dir = dir.unwrap_or(std::path::Path::new("."));
+    appeal_lab::atomic::remove_stray_temporaries(dir)
+        .with_context(|| format!("cannot clear {}", dir.display()))?;
     let manifest = CollectManifest::new(inputs(&args)?);
     let store = if args.resume {
         EpisodeStore::resume(&args.out, &manifest)?

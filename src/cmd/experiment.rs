@@ -319,6 +319,8 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
     }
     let manifest = Manifest::new(&bytes, &resolved, model.as_ref(), args.shard);
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    appeal_lab::atomic::remove_stray_temporaries(out)
+        .with_context(|| format!("cannot clear {}", out.display()))?;
     let store = if args.resume {
         CheckpointDir::resume(out, &manifest)?
     } else {

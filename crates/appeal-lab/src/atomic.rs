@@ -3,10 +3,14 @@
 //! Every file the lab and the command line write goes through [`write_atomic`]: the bytes go to a
 //! temporary file in the same directory (so the rename cannot cross file systems), are synced to
 //! disk, and the temporary file is renamed over the target. A reader sees the old file or the new
-//! one, never a prefix; a killed writer leaves at most a stray `.tmp*` file, never the target.
+//! one, never a prefix; a killed writer leaves at most a stray `.appeal-tmp-*` file, never half a
+//! target, and [`remove_stray_temporaries`] clears those when the run is resumed or redone.
 
 use std::io::Write;
 use std::path::Path;
+
+/// The name prefix of the temporary files, so that a later run can tell them from the user's.
+pub const TEMP_PREFIX: &str = ".appeal-tmp-";
 
 /// Writes `bytes` to `path` atomically (temporary file in the same directory, fsync, rename).
 pub fn write_atomic(path: &Path, bytes: impl AsRef<[u8]>) -> std::io::Result<()> {
@@ -25,6 +29,27 @@ pub fn write_atomic(path: &Path, bytes: impl AsRef<[u8]>) -> std::io::Result<()>
     Ok(())
 }
 
+/// Removes the temporary files a killed writer left in `dir` (only ours, by their prefix); how
+/// many there were.
+pub fn remove_stray_temporaries(dir: &Path) -> std::io::Result<usize> {
+    let mut removed = 0;
+    let entries = match std::fs::read_dir(dir) {
+        Ok(e) => e,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(0),
+        Err(e) => return Err(e),
+    };
+    for entry in entries {
+        let entry = entry?;
+        if entry.file_name().to_string_lossy().starts_with(TEMP_PREFIX)
+            && entry.file_type()?.is_file()
+        {
+            std::fs::remove_file(entry.path())?;
+            removed += 1;
+        }
+    }
+    Ok(removed)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -41,6 +66,19 @@ mod tests {
             .map(|e| e.unwrap().file_name())
             .collect();
         assert_eq!(names, ["a.csv"]);
+    }
+
+    #[test]
+    fn only_our_stray_temporaries_are_removed() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join(".appeal-tmp-x1"), "half").unwrap();
+        std::fs::write(dir.path().join(".tmp-users"), "mine").unwrap();
+        assert_eq!(remove_stray_temporaries(dir.path()).unwrap(), 1);
+        assert!(dir.path().join(".tmp-users").exists());
+        assert_eq!(
+            remove_stray_temporaries(&dir.path().join("none")).unwrap(),
+            0
+        );
     }
 
     #[test]
