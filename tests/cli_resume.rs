@@ -33,7 +33,12 @@ fn spawn(args: &[&str]) -> Child {
 
 fn finish(child: Child) {
     let o = child.wait_with_output().unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        o.status.success(),
+        "{}\n{}",
+        o.status,
+        String::from_utf8_lossy(&o.stderr)
+    );
 }
 
 /// A folder with the experiment file, the output of one uninterrupted run in it, and how long
