@@ -167,8 +167,17 @@ def predict_model_json(model, df):
     """Predictions of a saved appeal model (format appeal-model-tree v1), computed here in
     Python from the JSON alone: an independent check of the RMSE that `appeal learn` prints.
     Split nodes send `x[feature] <= threshold` left; smoothing is already folded into the
-    leaf models."""
-    X = df[model["features"]].to_numpy(dtype=float)
+    leaf models; a leaf's `bounds`, when present, clamp its predictions."""
+    cols = {}
+    for f in model["features"]:
+        if f in df.columns:
+            cols[f] = df[f].astype(float)
+        else:  # an ARFF nominal attribute read by appeal as indicator columns `name=value`
+            name, _, value = f.rpartition("=")
+            if name not in df.columns:
+                sys.exit(f"the model's feature {f!r} is not in the test data")
+            cols[f] = (df[name].astype(str) == value).astype(float)
+    X = pd.DataFrame(cols).to_numpy(dtype=float)
     nodes = model["nodes"]
     out = np.empty(len(X))
     for i, x in enumerate(X):
@@ -176,7 +185,10 @@ def predict_model_json(model, df):
         while n["kind"] == "split":
             n = nodes[n["left"] if x[n["feature"]] <= n["threshold"] else n["right"]]
         lm = n["model"]
-        out[i] = lm["intercept"] + sum(t["coef"] * x[t["feature"]] for t in lm["terms"])
+        y = lm["intercept"] + sum(t["coef"] * x[t["feature"]] for t in lm["terms"])
+        if n.get("bounds") is not None:  # the leaf's clamp (--extrapolation)
+            y = min(max(y, n["bounds"][0]), n["bounds"][1])
+        out[i] = y
     return out
 
 
@@ -241,6 +253,8 @@ def main():
     ap.add_argument("--appeal-flags", default="", help="extra flags for `appeal learn`")
     ap.add_argument("--learners", default=DEFAULT_LEARNERS, help="peer learners, or 'none'")
     ap.add_argument("--python", default=sys.executable, help="python with the peers installed")
+    ap.add_argument("--no-timing", action="store_true",
+                    help="skip the whole-process timing of Weka M5P (one more JVM run per split)")
     ap.add_argument("--json-out", help="write every run's results here")
     ap.add_argument("--splits-dir", help="keep the split files here (default: a temporary folder)")
     ap.add_argument("--peers-cache", help="JSON of earlier --json-out runs: peer results found there "
@@ -287,7 +301,7 @@ def main():
                     mae[r["learner"]].append(r["mae"])
                     leaves[r["learner"]].append(r["leaves"])
                     runs.append(dict(data=ds, seed=seed, **r))
-                if "weka_m5p" in peers:
+                if "weka_m5p" in peers and not args.no_timing:
                     # Both as whole processes on the same ARFF files, back to back; plus Weka's
                     # own build time (JVM start-up and file reading excluded).
                     m5p = next(r for r in res if r["learner"] == "weka_m5p")

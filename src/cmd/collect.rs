@@ -12,15 +12,17 @@ use std::time::Instant;
 ///
 /// The robot repeatedly picks its next goal at random from the goal points and executes the
 /// MDPgoto task with the RANDOM expansion policy (the paper's Section 5). Every ApproachPoint that
-/// succeeded becomes one CSV row: the path features (PathLength, Curvature, InitialAngle, the
+/// succeeded becomes one CSV row: the episode (one seeded robot; `appeal learn` holds out whole
+/// episodes), the path features (PathLength, Curvature, InitialAngle, the
 /// narrow/passage/free-passage counters, …), the chosen expansion and the measured Duration. The
-/// full execution log goes beside it as OUT.jsonl.
+/// full execution log goes beside it as OUT.jsonl. The default 8750 examples leave the paper's
+/// 7000 to fit on after `appeal learn` holds out its default 20 %.
 #[derive(Debug, clap::Args)]
 pub struct CollectArgs {
     #[command(flatten)]
     pub scenario: ScenarioArgs,
-    /// How many examples to collect.
-    #[arg(long, default_value_t = 7000)]
+    /// How many examples to collect (8750: 7000 to fit on, the paper's count, and 1750 to test).
+    #[arg(long, default_value_t = 8750)]
     pub examples: usize,
     /// Navigation tasks per episode (each episode is one seeded robot).
     #[arg(long, default_value_t = 10)]
@@ -85,7 +87,7 @@ pub fn run(args: CollectArgs) -> anyhow::Result<()> {
     let wall = started.elapsed().as_secs_f64();
 
     let mut csv = Vec::new();
-    write_csv(&collection.examples, &mut csv)?;
+    write_csv(&collection.examples, &collection.episodes_of, &mut csv)?;
     write_file(&args.out, csv)?;
     let mut log = std::io::BufWriter::new(
         std::fs::File::create(&log_path)

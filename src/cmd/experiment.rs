@@ -152,12 +152,16 @@ fn print_summary(r: &ExperimentResult) {
     }
     if let Some(t) = &r.model.test {
         println!(
-            "cost model: {}, {} rules; held-out RMSE {:.3} s, MAE {:.3} s, R² {:.3}",
+            "cost model: {}, {} rules; held-out episodes RMSE {:.3} s, MAE {:.3} s, R² {:.3}{}",
             r.model.origin,
             r.model.tree.n_leaves(),
             t.rmse,
             t.mae,
-            t.r2
+            t.r2,
+            r.model
+                .test_rows
+                .map(|m| format!(" (split by row: RMSE {:.3} s, R² {:.3})", m.rmse, m.r2))
+                .unwrap_or_default()
         );
     } else {
         println!(

@@ -5,15 +5,19 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::bail;
-use appeal_learn::{Dataset, LeafModel, Metrics, Missing, ModelTree, Pruning, ReadOptions};
+use appeal_learn::{
+    Dataset, LeafModel, Metrics, Missing, ModelTree, NodeFeatures, Pruning, ReadOptions,
+};
 use clap::ValueEnum;
 
 /// Learn a model tree (M5-style, linear models in the leaves) and print it as rules.
 ///
 /// The data is CSV with a header row (numeric columns) or ARFF (nominal attributes become 0/1
 /// indicator columns). The target is the last column unless --target names one. With one data
-/// file, a seeded --test-frac of the rows is held out for testing; --train/--test give the two
-/// sets as files instead. Prints the rules, then RMSE, MAE and R² on the training, pruning and
+/// file, a seeded --test-frac is held out for testing: whole groups (episodes) when the data has
+/// the --group column (`appeal collect` writes `Episode`), which is then no model input, and a
+/// tree fitted on a split by row is reported beside it (optimistic: rows of one episode are
+/// alike); rows otherwise. --train/--test give the two sets as files instead. Prints the rules, then RMSE, MAE and R² on the training, pruning and
 /// test sets, and saves the model as JSON (never replacing a file without --force).
 #[derive(Debug, clap::Args)]
 pub struct LearnArgs {
@@ -44,12 +48,32 @@ pub struct LearnArgs {
     /// --pruning reduced-error; default 0.25 there).
     #[arg(long)]
     prune_frac: Option<f64>,
+    /// The column whose values group the rows (held out together, not a model input); default
+    /// `Episode` when the data has it, otherwise the split is by row.
+    #[arg(long, value_name = "COLUMN", conflicts_with = "split_by_row")]
+    group: Option<String>,
+    /// Hold out rows, not groups, even when the data has an `Episode` column (which is then
+    /// still no model input).
+    #[arg(long)]
+    split_by_row: bool,
     /// Fraction of the rows held out as the test set (one data file only).
     #[arg(long, default_value_t = 0.2, conflicts_with = "train")]
     test_frac: f64,
-    /// M5 smoothing of the leaf models with their ancestors' (k = 15).
-    #[arg(long)]
+    /// M5 smoothing of the leaf models with their ancestors' (k = 15); on by default, as in
+    /// Weka M5P.
+    #[arg(long, overrides_with = "no_smoothing")]
     smoothing: bool,
+    /// Leave the leaf models unsmoothed.
+    #[arg(long, overrides_with = "smoothing")]
+    no_smoothing: bool,
+    /// Features a node's linear model may use: tested-below = those tested in its subtree (M5,
+    /// Weka M5P: grown leaves are constants), all = every feature at every node.
+    #[arg(long, value_enum, default_value_t = NodeFeaturesArg::All)]
+    node_features: NodeFeaturesArg,
+    /// The smallest share of a node's examples each side of a split keeps (0: only
+    /// --min-leaf; Weka M5P's split search keeps 0.2).
+    #[arg(long, default_value_t = appeal_learn::DEFAULT_MIN_SPLIT_SHARE, value_name = "SHARE")]
+    min_split_share: f64,
     /// How far a leaf's predictions may go beyond its training targets, as a share of their
     /// range; `inf` leaves them unbounded (as M5 and Weka M5P).
     #[arg(long, default_value_t = appeal_learn::DEFAULT_EXTRAPOLATION, value_name = "SHARE")]
@@ -89,12 +113,21 @@ enum Leaves {
     Multi,
 }
 
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum NodeFeaturesArg {
+    TestedBelow,
+    All,
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, ValueEnum)]
 enum PruningArg {
     M5,
     ReducedError,
     None,
 }
+
+/// The group column `appeal collect` writes.
+const DEFAULT_GROUP: &str = "Episode";
 
 pub fn run(args: LearnArgs) -> anyhow::Result<()> {
     if args.output.exists() && !args.force {
@@ -111,14 +144,45 @@ pub fn run(args: LearnArgs) -> anyhow::Result<()> {
             Missing::Error
         },
     };
-    let (train, test, test_name) = match (&args.data, &args.train) {
+    let group_col = args
+        .group
+        .clone()
+        .unwrap_or_else(|| DEFAULT_GROUP.to_string());
+    // The group column is an id, never a model input: taken out of every file that has it.
+    let strip = |data: Dataset, path: &Path| -> anyhow::Result<(Dataset, Option<Vec<f64>>)> {
+        if data.feature_names().iter().any(|f| *f == group_col) {
+            let (rest, g) = data.take_feature(&group_col, &path.display().to_string())?;
+            Ok((rest, Some(g)))
+        } else if args.group.is_some() {
+            bail!(
+                "{}: --group names no column `{group_col}` (columns: {})",
+                path.display(),
+                data.feature_names().join(", ")
+            );
+        } else {
+            Ok((data, None))
+        }
+    };
+    // (training set, test set, its name, the row-split sets to compare with)
+    let (train, test, test_name, by_row) = match (&args.data, &args.train) {
         (Some(path), _) => {
-            let data = load(path, &opts)?;
-            let split = data.split(args.seed, 0.0, args.test_frac)?;
-            (split.train, Some(split.test), path.display().to_string())
+            let (data, groups) = strip(load(path, &opts)?, path)?;
+            let name = path.display().to_string();
+            match groups.filter(|_| !args.split_by_row) {
+                Some(g) => {
+                    let (train, test) = data.split_groups(&g, args.seed, args.test_frac)?;
+                    let frac = test.len() as f64 / data.len().max(1) as f64;
+                    let rows = data.split(args.seed, 0.0, frac)?;
+                    (train, Some(test), name, Some((rows.train, rows.test)))
+                }
+                None => {
+                    let split = data.split(args.seed, 0.0, args.test_frac)?;
+                    (split.train, Some(split.test), name, None)
+                }
+            }
         }
         (None, Some(train_path)) => {
-            let train = load(train_path, &opts)?;
+            let train = strip(load(train_path, &opts)?, train_path)?.0;
             let test = match &args.test {
                 Some(p) => {
                     let opts = ReadOptions {
@@ -130,7 +194,7 @@ pub fn run(args: LearnArgs) -> anyhow::Result<()> {
                 None => None,
             };
             let name = args.test.as_ref().map(|p| p.display().to_string());
-            (train, test, name.unwrap_or_default())
+            (train, test, name.unwrap_or_default(), None)
         }
         (None, None) => bail!("give a data file, or --train (and --test)"),
     };
@@ -152,8 +216,13 @@ pub fn run(args: LearnArgs) -> anyhow::Result<()> {
         })
         .max_depth(args.max_depth)
         .min_leaf(args.min_leaf)
+        .min_split_share(args.min_split_share)
         .pruning(pruning)
-        .smoothing(args.smoothing)
+        .smoothing(args.smoothing || !args.no_smoothing)
+        .node_features(match args.node_features {
+            NodeFeaturesArg::TestedBelow => NodeFeatures::TestedBelow,
+            NodeFeaturesArg::All => NodeFeatures::All,
+        })
         .extrapolation(args.extrapolation)
         .seed(args.seed)
         .check()?;
@@ -164,6 +233,10 @@ pub fn run(args: LearnArgs) -> anyhow::Result<()> {
     // Evaluate and save first, print last: a closed pipe (`| head`) must not lose the model.
     let test_metrics = match &test {
         Some(t) if !t.is_empty() => Some(tree.evaluate(t, &test_name)?),
+        _ => None,
+    };
+    let row_metrics = match &by_row {
+        Some((tr, te)) if !te.is_empty() => Some(params.fit(tr)?.evaluate(te, &test_name)?),
         _ => None,
     };
     tree.save(&args.output, args.force)?;
@@ -204,6 +277,13 @@ pub fn run(args: LearnArgs) -> anyhow::Result<()> {
         (_, Some(m)) => out.push_str(&metrics_row("test", &m)),
         (Some(_), None) => writeln!(out, "{:<8} {:>7}", "test", 0)?,
         (None, None) => {}
+    }
+    if let Some(m) = row_metrics {
+        out.push_str(&metrics_row("by-row", &m));
+        writeln!(
+            out,
+            "test: whole `{group_col}` groups held out; by-row: a tree fitted on a split by row, tested on as many rows (optimistic: rows of one group are alike)"
+        )?;
     }
     writeln!(out, "saved {}", args.output.display())?;
     write_stdout(&out)

@@ -45,6 +45,9 @@ impl Default for CollectOptions {
 pub struct Collection {
     /// The examples: successful ApproachPoints, in episode order.
     pub examples: Vec<ApproachRecord>,
+    /// The episode each example came from (same length as `examples`): one seeded robot's
+    /// run, whose examples are alike, so tests hold out whole episodes.
+    pub episodes_of: Vec<u64>,
     /// ApproachPoints that failed even after every alternative (not used for learning).
     pub failed_approaches: usize,
     /// Navigation tasks run and how many of them failed.
@@ -131,6 +134,7 @@ pub fn collect(
 ) -> Result<Collection, MissionError> {
     let mut out = Collection {
         examples: Vec::with_capacity(opts.examples),
+        episodes_of: Vec::with_capacity(opts.examples),
         failed_approaches: 0,
         tasks: 0,
         failed_tasks: 0,
@@ -145,13 +149,15 @@ pub fn collect(
             .par_iter()
             .map(|&e| episode(scenario, opts, e))
             .collect();
-        for r in results {
+        for (&e, r) in batch.iter().zip(results) {
             let r = r?;
             out.episodes += 1;
             out.failed_approaches += r.failed_approaches;
             out.tasks += r.tasks;
             out.failed_tasks += r.failed_tasks;
             out.simulated_seconds += r.seconds;
+            out.episodes_of
+                .extend(std::iter::repeat_n(e, r.examples.len()));
             out.examples.extend(r.examples);
             if out.examples.len() >= opts.examples {
                 break;
@@ -160,16 +166,20 @@ pub fn collect(
         progress(out.examples.len().min(opts.examples));
     }
     out.examples.truncate(opts.examples);
+    out.episodes_of.truncate(opts.examples);
     Ok(out)
 }
 
+/// The CSV column of the episode id (not a model input: `appeal learn` splits by it).
+pub const EPISODE_COLUMN: &str = "Episode";
+
 /// The examples as a learning data set: the path features and the expansion, predicting the
-/// measured duration.
+/// measured duration (the episode ids are not features; see [`EPISODE_COLUMN`]).
 pub fn dataset(
     examples: &[ApproachRecord],
 ) -> Result<appeal_learn::Dataset, appeal_learn::LearnError> {
     let header = csv_header();
-    let (target, names) = header.split_last().expect("non-empty header");
+    let (target, names) = header[1..].split_last().expect("non-empty header");
     let rows: Vec<Vec<f64>> = examples
         .iter()
         .map(|a| {
@@ -187,25 +197,38 @@ pub fn dataset(
     )
 }
 
-/// The CSV columns of a data set: the features, the expansion, the measured duration.
+/// The CSV columns of a data set: the episode, the features, the expansion, the measured
+/// duration (last, where `appeal learn` looks for the target).
 pub fn csv_header() -> Vec<&'static str> {
-    let mut h: Vec<&str> = FEATURE_NAMES.to_vec();
+    let mut h: Vec<&str> = vec![EPISODE_COLUMN];
+    h.extend(FEATURE_NAMES);
     h.push("Expansion");
     h.push("Duration");
     h
 }
 
-/// Writes the examples as CSV (the header of [`csv_header`]).
-pub fn write_csv(examples: &[ApproachRecord], out: impl Write) -> std::io::Result<()> {
+/// Writes the examples as CSV (the header of [`csv_header`]); `episodes_of` holds each
+/// example's episode (as [`Collection::episodes_of`]).
+pub fn write_csv(
+    examples: &[ApproachRecord],
+    episodes_of: &[u64],
+    out: impl Write,
+) -> std::io::Result<()> {
+    if episodes_of.len() != examples.len() {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            format!(
+                "{} episode ids for {} examples",
+                episodes_of.len(),
+                examples.len()
+            ),
+        ));
+    }
     let mut w = csv::Writer::from_writer(out);
     w.write_record(csv_header())?;
-    for a in examples {
-        let mut row: Vec<String> = a
-            .features
-            .as_slice()
-            .iter()
-            .map(|v| format!("{v}"))
-            .collect();
+    for (a, e) in examples.iter().zip(episodes_of) {
+        let mut row: Vec<String> = vec![e.to_string()];
+        row.extend(a.features.as_slice().iter().map(|v| format!("{v}")));
         row.push(format!("{}", a.expansion));
         row.push(format!("{}", a.duration));
         w.write_record(&row)?;

@@ -235,6 +235,87 @@ impl Dataset {
         })
     }
 
+    /// The data without the feature `name`, and that column's values: how a column that is no
+    /// model input (an episode id) is taken out. `file` names the data in the error.
+    pub fn take_feature(&self, name: &str, file: &str) -> Result<(Dataset, Vec<f64>), LearnError> {
+        let Some(j) = self.feature_names.iter().position(|f| f == name) else {
+            return Err(LearnError::MissingFeatures {
+                file: file.to_string(),
+                missing: format!("`{name}`"),
+                available: name_list(&self.feature_names),
+            });
+        };
+        let column: Vec<f64> = self.rows().map(|r| r[j]).collect();
+        let keep: Vec<String> = self
+            .feature_names
+            .iter()
+            .filter(|f| *f != name)
+            .cloned()
+            .collect();
+        Ok((self.select_features(&keep, file)?, column))
+    }
+
+    /// Splits the rows into (train, test) by group: every row whose `groups` value (an episode
+    /// or task id, one per row) is drawn for the test set goes there, so no group is on both
+    /// sides. The distinct groups, in increasing order, are permuted with `seed` (ChaCha8) and
+    /// taken into the test set until it holds at least `round(test_frac·n)` rows; both sides
+    /// keep the file order. Rows of one episode are alike (same building part, same robot), so
+    /// a row split tests on near-copies of training rows and reports an optimistic error.
+    pub fn split_groups(
+        &self,
+        groups: &[f64],
+        seed: u64,
+        test_frac: f64,
+    ) -> Result<(Dataset, Dataset), LearnError> {
+        if !(0.0..1.0).contains(&test_frac) {
+            return Err(LearnError::InvalidParam {
+                name: "test_frac",
+                value: test_frac.to_string(),
+                reason: "a fraction of the rows must be in [0, 1)",
+            });
+        }
+        if groups.len() != self.len() {
+            return Err(LearnError::InvalidData(format!(
+                "{} group labels for {} rows",
+                groups.len(),
+                self.len()
+            )));
+        }
+        let key = |g: f64| (g + 0.0).to_bits(); // -0 and 0 are one group
+        let mut distinct: Vec<f64> = groups.to_vec();
+        distinct.sort_by(f64::total_cmp);
+        distinct.dedup_by(|a, b| key(*a) == key(*b));
+        let mut order: Vec<usize> = (0..distinct.len()).collect();
+        order.shuffle(&mut ChaCha8Rng::seed_from_u64(seed));
+        let mut size = std::collections::HashMap::new();
+        for &g in groups {
+            *size.entry(key(g)).or_insert(0usize) += 1;
+        }
+        let want = (test_frac * self.len() as f64).round() as usize;
+        let mut in_test = std::collections::HashSet::new();
+        let mut n_test = 0;
+        for &k in &order {
+            if n_test >= want {
+                break;
+            }
+            let g = key(distinct[k]);
+            in_test.insert(g);
+            n_test += size[&g];
+        }
+        if n_test >= self.len() && self.len() > 0 {
+            return Err(LearnError::TooFewRows {
+                message: format!(
+                    "{} groups of {} rows leave no training rows after the test groups; use a smaller test fraction or more groups",
+                    distinct.len(),
+                    self.len()
+                ),
+            });
+        }
+        let (test, train): (Vec<usize>, Vec<usize>) =
+            (0..self.len()).partition(|&i| in_test.contains(&key(groups[i])));
+        Ok((self.subset(&train), self.subset(&test)))
+    }
+
     /// The column-major copy the learner sweeps: `columns[j][i]` is row `i`'s feature `j`.
     pub(crate) fn columns(&self) -> Vec<Vec<f64>> {
         let d = self.n_features();
@@ -296,6 +377,54 @@ mod tests {
         assert!(
             e.to_string().contains("`c`") && e.to_string().contains("t.csv"),
             "{e}"
+        );
+    }
+
+    #[test]
+    fn a_group_split_never_puts_one_group_on_both_sides() {
+        // 60 rows in 13 groups of uneven size; the row index is stored as feature `i`.
+        let groups: Vec<f64> = (0..60).map(|i| ((i * i) % 13) as f64).collect();
+        let d = Dataset::new(
+            vec!["i".into()],
+            "y",
+            (0..60).map(|i| vec![i as f64]).collect(),
+            (0..60).map(|i| i as f64).collect(),
+        )
+        .unwrap();
+        for seed in 0..20 {
+            let (train, test) = d.split_groups(&groups, seed, 0.25).unwrap();
+            assert_eq!(train.len() + test.len(), 60);
+            assert!(test.len() >= 15, "{}", test.len());
+            let of = |s: &Dataset| -> std::collections::BTreeSet<u64> {
+                s.rows().map(|r| groups[r[0] as usize] as u64).collect()
+            };
+            assert!(of(&train).is_disjoint(&of(&test)), "seed {seed}");
+            assert!(train.target().windows(2).all(|w| w[0] < w[1]), "file order");
+            assert_eq!(
+                (train.clone(), test.clone()),
+                d.split_groups(&groups, seed, 0.25).unwrap()
+            );
+        }
+        assert_ne!(
+            d.split_groups(&groups, 1, 0.25).unwrap().1,
+            d.split_groups(&groups, 2, 0.25).unwrap().1
+        );
+        // One group only: nothing left to train on.
+        assert!(d.split_groups(&[7.0; 60], 1, 0.2).is_err());
+        assert!(d.split_groups(&groups[..5], 1, 0.2).is_err());
+    }
+
+    #[test]
+    fn take_feature_removes_the_column() {
+        let d = small();
+        let (rest, b) = d.take_feature("b", "t.csv").unwrap();
+        assert_eq!(rest.feature_names(), ["a".to_string()]);
+        assert_eq!(b[3], 9.0);
+        assert!(
+            d.take_feature("c", "t.csv")
+                .unwrap_err()
+                .to_string()
+                .contains("t.csv")
         );
     }
 

@@ -4,12 +4,14 @@
 //! and a split stable-partitions each list, so every node's rows stay sorted by every feature
 //! without sorting again. The best threshold of a feature is then one O(n) sweep with running
 //! sums. A split maximises `SDR = sd(T) − Σ |Tᵢ|/|T| · sd(Tᵢ)` among thresholds midway between
-//! distinct values that leave at least `min_leaf` examples on each side. A node is not split
+//! distinct values that leave at least `min_leaf` examples, and at least `min_split_share` of
+//! the node's, on each side (Weka M5P keeps a fifth: a split that cuts off a handful of
+//! examples fits their noise, and on small data sets that costs more than it gains). A node is not split
 //! beyond the depth limit, below `2·min_leaf` examples, or when its target varies less than 5 %
 //! of the whole set's (M5's stopping rule). Every node, inner ones too, gets a linear model:
 //! pruning compares it with the subtree below, smoothing blends it into the leaves.
 
-use crate::params::{LeafModel, ModelTreeParams};
+use crate::params::{LeafModel, ModelTreeParams, NodeFeatures};
 use crate::regression::{Fitted, Moments, fit_multi, fit_single};
 
 /// A node of the grown (not yet pruned) tree, in preorder: children come after their parent.
@@ -48,6 +50,8 @@ pub(crate) fn grow(cols: &[Vec<f64>], y: &[f64], params: &ModelTreeParams) -> Ve
         cols,
         y,
         leaves: params.get_leaves(),
+        node_features: params.get_node_features(),
+        min_split_share: params.get_min_split_share(),
         max_depth: params.get_max_depth(),
         min_leaf: params.get_min_leaf(),
         min_sd: 0.05 * all.y_sd(),
@@ -65,6 +69,8 @@ struct Grower<'a> {
     cols: &'a [Vec<f64>],
     y: &'a [f64],
     leaves: LeafModel,
+    node_features: NodeFeatures,
+    min_split_share: f64,
     max_depth: usize,
     min_leaf: usize,
     min_sd: f64,
@@ -78,7 +84,9 @@ struct Grower<'a> {
 }
 
 impl Grower<'_> {
-    fn build(&mut self, lo: usize, hi: usize, depth: usize) -> usize {
+    /// Builds the node over rows `lo..hi`; returns its index and the features tested in its
+    /// subtree (its own split included).
+    fn build(&mut self, lo: usize, hi: usize, depth: usize) -> (usize, Vec<bool>) {
         let rows = &self.rows[lo..hi];
         let m = Moments::of(
             self.cols,
@@ -86,16 +94,13 @@ impl Grower<'_> {
             rows,
             self.leaves == LeafModel::MultiVariate,
         );
-        let fit = match self.leaves {
-            LeafModel::SingleVariate => fit_single(&m),
-            LeafModel::MultiVariate => fit_multi(&m),
-        };
         let idx = self.nodes.len();
         self.nodes.push(GrowNode {
             n: hi - lo,
-            fit,
+            fit: crate::regression::fit_constant(&m),
             split: None,
         });
+        let mut tested = vec![false; self.cols.len()];
         let sd = m.y_sd();
         if depth < self.max_depth
             && hi - lo >= 2 * self.min_leaf
@@ -103,8 +108,12 @@ impl Grower<'_> {
             && let Some((feature, threshold, n_left)) = self.best_split(lo, hi, m.y_mean, sd)
         {
             self.partition(lo, hi, feature, threshold);
-            let left = self.build(lo, lo + n_left, depth + 1);
-            let right = self.build(lo + n_left, hi, depth + 1);
+            let (left, tl) = self.build(lo, lo + n_left, depth + 1);
+            let (right, tr) = self.build(lo + n_left, hi, depth + 1);
+            for (t, (a, b)) in tested.iter_mut().zip(tl.iter().zip(&tr)) {
+                *t = *a || *b;
+            }
+            tested[feature] = true;
             self.nodes[idx].split = Some(GrowSplit {
                 feature,
                 threshold,
@@ -112,7 +121,15 @@ impl Grower<'_> {
                 right,
             });
         }
-        idx
+        let allowed = match self.node_features {
+            NodeFeatures::All => None,
+            NodeFeatures::TestedBelow => Some(tested.as_slice()),
+        };
+        self.nodes[idx].fit = match self.leaves {
+            LeafModel::SingleVariate => fit_single(&m, allowed),
+            LeafModel::MultiVariate => fit_multi(&m, allowed),
+        };
+        (idx, tested)
     }
 
     /// The split with the largest standard-deviation reduction: (feature, threshold, rows left).
@@ -129,6 +146,9 @@ impl Grower<'_> {
             |cnt: f64, sum: f64, sq: f64| (sq / cnt - (sum / cnt) * (sum / cnt)).max(0.0).sqrt();
         let mut best: Option<(usize, f64, usize)> = None;
         let mut best_sdr = 1e-12 * sd;
+        let min_side = self
+            .min_leaf
+            .max((self.min_split_share * nf).floor() as usize);
         for (f, order) in self.order.iter().enumerate() {
             let list = &order[lo..hi];
             let x = &self.cols[f];
@@ -138,7 +158,7 @@ impl Grower<'_> {
                 sl += v;
                 ssl += v * v;
                 let nl = i + 1;
-                if nl < self.min_leaf || n - nl < self.min_leaf {
+                if nl < min_side || n - nl < min_side {
                     continue;
                 }
                 let (a, b) = (x[list[i] as usize], x[list[i + 1] as usize]);

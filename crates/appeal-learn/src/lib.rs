@@ -9,7 +9,7 @@
 //! - [`ModelTree::params`] → [`ModelTreeParams`] → `check()` → `fit(&data)` → [`ModelTree`]:
 //!   greedy standard-deviation-reduction splits on pre-sorted features, single-variate or
 //!   multivariate least-squares leaves with M5 term elimination, a depth limit (7), M5 or
-//!   reduced-error post-pruning, optional M5 smoothing folded into the leaves.
+//!   reduced-error post-pruning, M5 smoothing (default on) folded into the leaves.
 //! - [`RuleSet`]: the tree as `IF … THEN …` rules, printed and parsed back exactly.
 //! - Model files: versioned JSON ([`ModelTree::save`], [`ModelTree::load`]).
 //!
@@ -52,8 +52,8 @@ pub use linear::{LinearModel, Term};
 pub use metrics::Metrics;
 pub use model_file::{MODEL_FORMAT, MODEL_VERSION};
 pub use params::{
-    DEFAULT_EXTRAPOLATION, LeafModel, MAX_DEPTH_LIMIT, ModelTreeParams, ModelTreeValidParams,
-    Pruning, SMOOTHING_K,
+    DEFAULT_EXTRAPOLATION, DEFAULT_MIN_SPLIT_SHARE, LeafModel, MAX_DEPTH_LIMIT, ModelTreeParams,
+    ModelTreeValidParams, NodeFeatures, Pruning, SMOOTHING_K,
 };
 pub use read::{Missing, ReadOptions};
 pub use rules::{Condition, LeafStats, Rule, RuleSet};

@@ -2,7 +2,10 @@
 //! its checked form `ModelTreeValidParams`, in the linfa style (params → check → fit).
 //!
 //! The defaults follow the paper's learner where it says something (depth limit 7) and
-//! Weka's M5P elsewhere (at least 4 examples to split a node, M5 pruning). The paper's own
+//! Weka's M5P elsewhere (at least 4 examples in a leaf, M5 pruning, smoothing on). Smoothing
+//! and the split share were made defaults in issue 15: without them appeal's test RMSE was
+//! 1.06–1.15× M5P's on autoMpg and boston; with them it is within 1.02× (README, model-tree
+//! peers). The paper's own
 //! setting is `Pruning::ReducedError { fraction }` with `LeafModel::SingleVariate`
 //! (Experiment 1) or `MultiVariate` (Experiment 2).
 
@@ -39,6 +42,30 @@ pub enum Pruning {
     ReducedError { fraction: f64 },
 }
 
+/// Which features a node's linear model may use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum NodeFeatures {
+    /// Every feature at every node, leaves too, terms eliminated by M5's estimated error.
+    #[default]
+    All,
+    /// Only the features tested in the node's subtree (M5; Wang & Witten 1997; Weka M5P): a
+    /// leaf of the grown tree is a constant, an inner node regresses on its subtree's split
+    /// features, so pruning a subtree back gives a leaf model over those few features.
+    /// Measured worse than `All` on servo, cpu and boston (README, model-tree peers).
+    TestedBelow,
+}
+
+impl NodeFeatures {
+    /// What model files written before the choice existed used.
+    fn legacy() -> Self {
+        NodeFeatures::All
+    }
+}
+
+/// The default [`ModelTreeParams::min_split_share`].
+pub const DEFAULT_MIN_SPLIT_SHARE: f64 = 0.1;
+
 /// How far a leaf's predictions may go beyond its training targets, as a share of their range.
 pub const DEFAULT_EXTRAPOLATION: f64 = 0.5;
 
@@ -54,6 +81,11 @@ pub struct ModelTreeParams {
     min_leaf: usize,
     pruning: Pruning,
     smoothing: bool,
+    #[serde(default = "NodeFeatures::legacy")]
+    node_features: NodeFeatures,
+    /// Model files written before it existed split without it.
+    #[serde(default)]
+    min_split_share: f64,
     seed: u64,
     extrapolation: f64,
 }
@@ -65,7 +97,9 @@ impl Default for ModelTreeParams {
             max_depth: 7,
             min_leaf: 4,
             pruning: Pruning::M5,
-            smoothing: false,
+            smoothing: true,
+            node_features: NodeFeatures::All,
+            min_split_share: DEFAULT_MIN_SPLIT_SHARE,
             seed: 0,
             extrapolation: DEFAULT_EXTRAPOLATION,
         }
@@ -107,9 +141,22 @@ impl ModelTreeParams {
     }
 
     /// M5 smoothing of leaf models with their ancestors' (k = 15), folded into the leaves so
-    /// every rule is still one linear equation (default off).
+    /// every rule is still one linear equation (default on, as in Weka M5P).
     pub fn smoothing(mut self, on: bool) -> Self {
         self.smoothing = on;
+        self
+    }
+
+    /// The features a node's model may use (default [`NodeFeatures::All`]).
+    pub fn node_features(mut self, f: NodeFeatures) -> Self {
+        self.node_features = f;
+        self
+    }
+
+    /// The smallest share of a node's examples each side of its split keeps (default 0.1;
+    /// Weka M5P's split search keeps 0.2; 0 leaves only `min_leaf`). In [0, 0.5).
+    pub fn min_split_share(mut self, share: f64) -> Self {
+        self.min_split_share = share;
         self
     }
 
@@ -143,6 +190,12 @@ impl ModelTreeParams {
     pub fn get_smoothing(&self) -> bool {
         self.smoothing
     }
+    pub fn get_node_features(&self) -> NodeFeatures {
+        self.node_features
+    }
+    pub fn get_min_split_share(&self) -> f64 {
+        self.min_split_share
+    }
     pub fn get_seed(&self) -> u64 {
         self.seed
     }
@@ -173,6 +226,13 @@ impl ModelTreeParams {
                 name: "prune_frac",
                 value: fraction.to_string(),
                 reason: "the pruning set is a fraction of the examples in (0, 1)",
+            });
+        }
+        if !(0.0..0.5).contains(&self.min_split_share) {
+            return Err(LearnError::InvalidParam {
+                name: "min_split_share",
+                value: self.min_split_share.to_string(),
+                reason: "a share of the node's examples on each side of a split, in [0, 0.5)",
             });
         }
         if self.extrapolation.is_nan() || self.extrapolation < 0.0 {
@@ -206,6 +266,9 @@ mod tests {
         assert!(p.clone().min_leaf(0).check().is_err());
         assert!(p.clone().max_depth(65).check().is_err());
         assert!(p.clone().extrapolation(-0.1).check().is_err());
+        assert!(p.clone().min_split_share(0.5).check().is_err());
+        assert!(p.clone().min_split_share(f64::NAN).check().is_err());
+        assert!(p.clone().min_split_share(0.0).check().is_ok());
         assert!(p.clone().extrapolation(f64::NAN).check().is_err());
         assert!(p.clone().extrapolation(f64::INFINITY).check().is_ok());
         for f in [0.0, 1.0, -0.5, f64::NAN] {

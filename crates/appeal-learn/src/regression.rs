@@ -127,9 +127,11 @@ impl Moments {
         (self.syy() / self.n.max(1) as f64).sqrt()
     }
 
-    /// Features that vary at this node (a constant one cannot be fitted, only confuse).
-    fn varying(&self) -> Vec<usize> {
+    /// Features that vary at this node (a constant one cannot be fitted, only confuse), among
+    /// the `allowed` ones (all when `None`).
+    fn varying(&self, allowed: Option<&[bool]>) -> Vec<usize> {
         (0..self.d)
+            .filter(|&j| allowed.is_none_or(|a| a[j]))
             .filter(|&j| {
                 let sd = (self.cxx(j, j) / self.n.max(1) as f64).sqrt();
                 sd > 0.0 && sd > 1e-9 * self.mean[j].abs()
@@ -164,12 +166,12 @@ pub(crate) fn fit_constant(m: &Moments) -> Fitted {
     }
 }
 
-/// The best single feature by squared error, `y = a·x + b`; the constant when that has the
-/// lower estimated error.
-pub(crate) fn fit_single(m: &Moments) -> Fitted {
+/// The best single feature by squared error, `y = a·x + b`, among the `allowed` ones (all
+/// when `None`); the constant when that has the lower estimated error.
+pub(crate) fn fit_single(m: &Moments, allowed: Option<&[bool]>) -> Fitted {
     let constant = fit_constant(m);
     let mut best: Option<(usize, f64)> = None;
-    for j in m.varying() {
+    for j in m.varying(allowed) {
         let sse = m.syy() - m.cxy(j) * m.cxy(j) / m.cxx(j, j);
         if best.is_none_or(|(_, b)| sse < b) {
             best = Some((j, sse));
@@ -192,10 +194,11 @@ pub(crate) fn fit_single(m: &Moments) -> Fitted {
     }
 }
 
-/// Multivariate least squares over the varying, non-collinear features, then greedy term
-/// elimination by estimated error (see the module docs).
-pub(crate) fn fit_multi(m: &Moments) -> Fitted {
-    let cand = m.varying();
+/// Multivariate least squares over the varying, non-collinear features among the `allowed`
+/// ones (all when `None`), then greedy term elimination by estimated error (see the module
+/// docs).
+pub(crate) fn fit_multi(m: &Moments, allowed: Option<&[bool]>) -> Fitted {
+    let cand = m.varying(allowed);
     if cand.is_empty() {
         return fit_constant(m);
     }
@@ -388,7 +391,7 @@ mod tests {
             .zip(&x1)
             .map(|(a, b)| 1.0 + 2.0 * a - 3.0 * b)
             .collect();
-        let f = fit_multi(&moments(&[x0.clone(), x1, x2, x3], &y));
+        let f = fit_multi(&moments(&[x0.clone(), x1, x2, x3], &y), None);
         assert!(f.sse < 1e-12, "sse {}", f.sse);
         let feats: Vec<usize> = f.model.terms.iter().map(|t| t.feature).collect();
         assert_eq!(feats, [0, 1], "constant and collinear features are dropped");
@@ -407,7 +410,7 @@ mod tests {
         let y: Vec<f64> = (0..200)
             .map(|i| 3.0 * x0[i] + 0.01 * ((i * 31 % 17) as f64 - 8.0))
             .collect();
-        let f = fit_multi(&moments(&[x0, x1], &y));
+        let f = fit_multi(&moments(&[x0, x1], &y), None);
         let feats: Vec<usize> = f.model.terms.iter().map(|t| t.feature).collect();
         assert_eq!(feats, [0]);
     }
@@ -418,12 +421,12 @@ mod tests {
         let x1: Vec<f64> = (0..10).map(|i| (i * i) as f64).collect();
         let y: Vec<f64> = x1.iter().map(|v| 0.5 * v + 1.0).collect();
         let rows: Vec<u32> = (0..10).collect();
-        let f = fit_single(&Moments::of(&[x0.clone(), x1], &y, &rows, false));
+        let f = fit_single(&Moments::of(&[x0.clone(), x1], &y, &rows, false), None);
         assert_eq!(f.model.terms.len(), 1);
         assert_eq!(f.model.terms[0].feature, 1);
         assert!((f.model.terms[0].coef - 0.5).abs() < 1e-12);
         // A constant target: the constant model.
-        let f = fit_single(&Moments::of(&[x0], &[2.0; 10], &rows, false));
+        let f = fit_single(&Moments::of(&[x0], &[2.0; 10], &rows, false), None);
         assert!(f.model.terms.is_empty());
         assert_eq!(f.model.intercept, 2.0);
     }
@@ -437,12 +440,12 @@ mod tests {
 
     #[test]
     fn one_row_and_underdetermined_fits_are_finite() {
-        let f = fit_multi(&moments(&[vec![1.0]], &[3.0]));
+        let f = fit_multi(&moments(&[vec![1.0]], &[3.0]), None);
         assert_eq!(f.model, LinearModel::constant(3.0));
         let cols: Vec<Vec<f64>> = (0..6)
             .map(|j| (0..3).map(|i| (i * j) as f64 + j as f64).collect())
             .collect();
-        let f = fit_multi(&moments(&cols, &[1.0, 2.0, 4.0]));
+        let f = fit_multi(&moments(&cols, &[1.0, 2.0, 4.0]), None);
         assert!(f.model.intercept.is_finite());
         assert!(
             f.model.terms.len() < 2,

@@ -42,7 +42,8 @@ fn coef(model: &appeal_learn::LinearModel, f: usize) -> f64 {
 #[test]
 fn recovers_a_known_piecewise_linear_function() {
     let data = three_regions(3000, 11);
-    let tree = ModelTree::params().fit(&data).unwrap();
+    // Unsmoothed: the leaves are then exactly the fitted models.
+    let tree = ModelTree::params().smoothing(false).fit(&data).unwrap();
     assert_eq!(tree.n_leaves(), 3, "{}", tree.rules().to_text_rounded(4));
     // Each leaf's model is one of the true ones, within tolerance, with no spurious terms.
     let truths: [(f64, [f64; 4]); 3] = [
@@ -98,8 +99,10 @@ fn recovers_a_known_piecewise_linear_function() {
 #[test]
 fn single_variate_leaves_use_one_feature_each() {
     let data = common::nav_like(2000, 5);
+    // Smoothing would blend in the ancestors' features.
     let tree = ModelTree::params()
         .leaves(LeafModel::SingleVariate)
+        .smoothing(false)
         .pruning(Pruning::ReducedError { fraction: 0.3 })
         .fit(&data)
         .unwrap();
@@ -157,7 +160,8 @@ fn reduced_error_pruning_matches_the_unpruned_tree_before_pruning() {
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(40))]
 
-    /// Reduced-error pruning never increases the error on the pruning set.
+    /// Reduced-error pruning never increases the error on the pruning set (of the unsmoothed
+    /// tree it prunes).
     #[test]
     fn pruning_never_increases_pruning_set_error(
         seed in 0u64..10_000,
@@ -170,6 +174,7 @@ proptest! {
         let tree = ModelTree::params()
             .leaves(if single { LeafModel::SingleVariate } else { LeafModel::MultiVariate })
             .min_leaf(2)
+            .smoothing(false)
             .pruning(Pruning::ReducedError { fraction: frac })
             .seed(seed)
             .fit(&data)
@@ -313,8 +318,8 @@ fn depth_limit_zero_is_one_linear_model() {
 #[test]
 fn smoothing_is_folded_into_one_linear_model_per_leaf() {
     let data = common::piecewise(1000, 8, 0.5);
-    let plain = ModelTree::params().fit(&data).unwrap();
-    let smooth = ModelTree::params().smoothing(true).fit(&data).unwrap();
+    let plain = ModelTree::params().smoothing(false).fit(&data).unwrap();
+    let smooth = ModelTree::params().fit(&data).unwrap();
     // Same structure (smoothing happens after pruning), different leaf models.
     assert_eq!(plain.n_leaves(), smooth.n_leaves());
     assert_ne!(plain.rules().rules[0].model, smooth.rules().rules[0].model);
@@ -325,6 +330,47 @@ fn smoothing_is_folded_into_one_linear_model_per_leaf() {
         smooth.evaluate(&test, "t").unwrap().rmse,
     );
     assert!(s < p * 1.15, "smoothed {s} vs plain {p}");
+}
+
+/// Issue 15: on small noisy data sets the old defaults (no smoothing, splits that cut off as
+/// few as `min_leaf` examples) were 1.06–1.15× Weka M5P's test RMSE on autoMpg and boston. The
+/// defaults now smooth and keep a tenth of a node's examples on each side of a split.
+#[test]
+fn the_defaults_beat_the_old_ones_on_small_noisy_data() {
+    let old = ModelTree::params().smoothing(false).min_split_share(0.0);
+    let (mut new_sum, mut old_sum) = (0.0, 0.0);
+    for seed in 0..10 {
+        let train = wide_noisy(160, 100 + seed);
+        let test = wide_noisy(1000, 200 + seed);
+        new_sum += ModelTree::params()
+            .fit(&train)
+            .unwrap()
+            .evaluate(&test, "t")
+            .unwrap()
+            .rmse;
+        old_sum += old.fit(&train).unwrap().evaluate(&test, "t").unwrap().rmse;
+    }
+    assert!(
+        new_sum < 0.97 * old_sum,
+        "mean test RMSE: defaults {} vs old {}",
+        new_sum / 10.0,
+        old_sum / 10.0
+    );
+}
+
+/// 15 features, of which 3 matter (a step and two slopes), and noise as large as the signal.
+fn wide_noisy(n: usize, seed: u64) -> Dataset {
+    use rand::{RngExt, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let (mut rows, mut y) = (Vec::new(), Vec::new());
+    for _ in 0..n {
+        let x: Vec<f64> = (0..15).map(|_| rng.random::<f64>()).collect();
+        let t = if x[0] <= 0.5 { 0.0 } else { 3.0 } + 4.0 * x[1] - 2.0 * x[2];
+        y.push(t + 1.5 * common::normal(&mut rng));
+        rows.push(x);
+    }
+    let names = (0..15).map(|i| format!("x{i}")).collect();
+    Dataset::new(names, "y", rows, y).unwrap()
 }
 
 /// y = 1 + 2·x on x ∈ [0, 1]: a single leaf whose targets lie in [1, 3].

@@ -7,7 +7,7 @@
 //! fields are an error. Paths are relative to the experiment file.
 
 use appeal_agent::PolicySpec;
-use appeal_learn::{LeafModel, ModelTree, ModelTreeParams, Pruning};
+use appeal_learn::{LeafModel, ModelTree, ModelTreeParams, NodeFeatures, Pruning};
 use appeal_sim::WorldFile;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -53,7 +53,9 @@ pub struct ScenarioSection {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct CollectSection {
-    /// Examples to collect (the paper: about 7000).
+    /// Training examples (the paper: about 7000): the model is fitted on about this many (the
+    /// pruning set included), and whole episodes with `learn.test_fraction` of all the examples
+    /// are collected on top and held out, so `examples / (1 − test_fraction)` are collected.
     pub examples: usize,
     /// Navigation tasks per episode.
     pub tasks_per_episode: usize,
@@ -82,6 +84,11 @@ pub struct LearnSection {
     pub test_fraction: f64,
     /// M5 smoothing of the leaves.
     pub smoothing: bool,
+    /// The features a node's model may use: `all` or `tested-below` (M5's: those tested in
+    /// its subtree).
+    pub node_features: NodeFeatures,
+    /// The smallest share of a node's examples each side of a split keeps.
+    pub min_split_share: f64,
     /// How far a leaf's predictions may go beyond its training targets, as a share of their
     /// range (`inf`: unbounded, as M5).
     pub extrapolation: f64,
@@ -177,6 +184,8 @@ impl Default for LearnSection {
             prune_fraction: 0.25,
             test_fraction: 0.2,
             smoothing: false,
+            node_features: NodeFeatures::All,
+            min_split_share: appeal_learn::DEFAULT_MIN_SPLIT_SHARE,
             extrapolation: appeal_learn::DEFAULT_EXTRAPOLATION,
         }
     }
@@ -330,6 +339,13 @@ impl ExperimentConfig {
         Ok(())
     }
 
+    /// How many examples the collection gathers: the training examples plus the held-out
+    /// share (see [`CollectSection::examples`]).
+    pub fn collected_examples(&self) -> usize {
+        let keep = 1.0 - self.learn.test_fraction;
+        (self.collect.examples as f64 / keep).round() as usize
+    }
+
     /// The model-tree hyper-parameters of the `[learn]` section.
     pub fn model_params(&self) -> ModelTreeParams {
         let l = &self.learn;
@@ -348,6 +364,8 @@ impl ExperimentConfig {
                 PruningChoice::None => Pruning::None,
             })
             .smoothing(l.smoothing)
+            .node_features(l.node_features)
+            .min_split_share(l.min_split_share)
             .extrapolation(l.extrapolation)
     }
 

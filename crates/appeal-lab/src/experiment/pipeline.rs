@@ -109,8 +109,11 @@ pub struct LearnedCost {
     pub tree: ModelTree,
     /// Where it came from: "learned from N examples" or the file given.
     pub origin: String,
-    /// Accuracy on the held-out examples (none when the model was given).
+    /// Accuracy on the held-out episodes' examples (none when the model was given).
     pub test: Option<Metrics>,
+    /// Accuracy of a tree fitted the same way on a split by row, on as many held-out rows:
+    /// optimistic, since rows of one episode are then on both sides (for comparison only).
+    pub test_rows: Option<Metrics>,
     pub train: Option<Metrics>,
 }
 
@@ -155,6 +158,8 @@ pub struct ExperimentResult {
     /// The tour as goal indices (the robot returns to the first).
     pub tour: Vec<usize>,
     pub examples: Vec<ApproachRecord>,
+    /// The episode of each example (as [`crate::collect::Collection::episodes_of`]).
+    pub episodes_of: Vec<u64>,
     pub model: LearnedCost,
     /// Evaluation runs in (method, run) order.
     pub runs: Vec<EvalRun>,
@@ -281,19 +286,21 @@ pub fn run_experiment(
     scenario.check_sequence(&closed)?;
 
     // 1. Training data and 2. the cost model.
-    let (examples, model) = match overrides.model {
+    let (examples, episodes_of, model) = match overrides.model {
         Some((tree, origin)) => (
+            Vec::new(),
             Vec::new(),
             LearnedCost {
                 tree,
                 origin,
                 test: None,
+                test_rows: None,
                 train: None,
             },
         ),
         None => {
             let opts = CollectOptions {
-                examples: config.collect.examples,
+                examples: config.collected_examples(),
                 seed: derive_seed(config.seed, 1),
                 tasks_per_episode: config.collect.tasks_per_episode,
                 goals: tour.clone(),
@@ -312,9 +319,9 @@ pub fn run_experiment(
                 return Err(ExperimentError::TooFewExamples(collection.examples.len()));
             }
             progress.stage(Stage::Learn, 1);
-            let model = learn(&config, &collection.examples)?;
+            let model = learn(&config, &collection.examples, &collection.episodes_of)?;
             progress.set(1);
-            (collection.examples, model)
+            (collection.examples, collection.episodes_of, model)
         }
     };
     let cost: Arc<dyn CostModel> =
@@ -365,6 +372,7 @@ pub fn run_experiment(
         scenario,
         tour,
         examples,
+        episodes_of,
         model,
         runs,
         summaries,
@@ -373,29 +381,37 @@ pub fn run_experiment(
     })
 }
 
-/// Learns the cost model from the examples, holding out a test set.
+/// Learns the cost model from the examples, holding out whole episodes (`episodes_of`, one per
+/// example) as the test set; a second tree fitted on a split by row gives the optimistic
+/// figure that split would report, for comparison.
 pub fn learn(
     config: &ExperimentConfig,
     examples: &[ApproachRecord],
+    episodes_of: &[u64],
 ) -> Result<LearnedCost, ExperimentError> {
     let data = dataset(examples)?;
     let split_seed = derive_seed(config.seed, 2);
-    let split = data.split(split_seed, 0.0, config.learn.test_fraction)?;
-    let tree = config
-        .model_params()
-        .seed(split_seed)
-        .fit(&split.train)?
-        .with_target_unit(Some("s".into()));
-    let train = tree.evaluate(&split.train, "training examples")?;
-    let test = if split.test.is_empty() {
-        None
+    let groups: Vec<f64> = episodes_of.iter().map(|&e| e as f64).collect();
+    let (train_set, test_set) =
+        data.split_groups(&groups, split_seed, config.learn.test_fraction)?;
+    let params = config.model_params().seed(split_seed);
+    let tree = params.fit(&train_set)?.with_target_unit(Some("s".into()));
+    let train = tree.evaluate(&train_set, "training examples")?;
+    let (test, test_rows) = if test_set.is_empty() {
+        (None, None)
     } else {
-        Some(tree.evaluate(&split.test, "held-out examples")?)
+        let rows = data.split(split_seed, 0.0, test_set.len() as f64 / data.len() as f64)?;
+        let by_row = params.fit(&rows.train)?;
+        (
+            Some(tree.evaluate(&test_set, "held-out episodes")?),
+            Some(by_row.evaluate(&rows.test, "held-out rows")?),
+        )
     };
     Ok(LearnedCost {
         tree,
-        origin: format!("learned from {} examples", split.train.len()),
+        origin: format!("learned from {} examples", train_set.len()),
         test,
+        test_rows,
         train: Some(train),
     })
 }

@@ -94,9 +94,11 @@ pub fn write_report(result: &ExperimentResult, dir: &Path) -> Result<(), ReportE
     })?;
     write(&dir.join("config.toml"), result.config.to_toml())?;
     let mut data = Vec::new();
-    write_csv(&result.examples, &mut data).map_err(|source| ReportError::Write {
-        path: dir.join("data.csv"),
-        source,
+    write_csv(&result.examples, &result.episodes_of, &mut data).map_err(|source| {
+        ReportError::Write {
+            path: dir.join("data.csv"),
+            source,
+        }
     })?;
     write(&dir.join("data.csv"), data)?;
     write(&dir.join("model.json"), result.model.tree.to_json())?;
@@ -176,6 +178,7 @@ fn summary_json(result: &ExperimentResult) -> String {
             "origin": result.model.origin,
             "rules": result.model.tree.n_leaves(),
             "test": result.model.test.as_ref().map(|m| serde_json::json!({"n": m.n, "rmse": m.rmse, "mae": m.mae, "r2": m.r2})),
+            "test_rows": result.model.test_rows.as_ref().map(|m| serde_json::json!({"n": m.n, "rmse": m.rmse, "mae": m.mae, "r2": m.r2})),
         },
         "methods": methods,
         "comparison": {
@@ -475,8 +478,15 @@ fn blocks(result: &ExperimentResult) -> Vec<Block> {
     if let Some(t) = &m.test {
         let _ = write!(
             acc,
-            "; on {} held-out examples RMSE {:.3} s, MAE {:.3} s, R² {:.3}",
+            "; on {} examples of held-out episodes RMSE {:.3} s, MAE {:.3} s, R² {:.3}",
             t.n, t.rmse, t.mae, t.r2
+        );
+    }
+    if let Some(t) = &m.test_rows {
+        let _ = write!(
+            acc,
+            " (split by row instead, which tests on rows of training episodes: RMSE {:.3} s, R² {:.3})",
+            t.rmse, t.r2
         );
     }
     if let Some(t) = &m.train {
