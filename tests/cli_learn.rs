@@ -38,7 +38,18 @@ fn learn_show_eval() {
     let d = data.to_str().unwrap();
     let m = model.to_str().unwrap();
 
-    let o = appeal(&["learn", d, "-o", m, "--unit", "s", "--seed", "3"]);
+    // Unsmoothed, the leaves are the fitted lines themselves.
+    let o = appeal(&[
+        "learn",
+        d,
+        "-o",
+        m,
+        "--unit",
+        "s",
+        "--seed",
+        "3",
+        "--no-smoothing",
+    ]);
     let (out, err) = text(&o);
     assert!(o.status.success(), "{err}");
     assert!(out.contains("2 rules"), "{out}");
@@ -166,4 +177,71 @@ fn leaf_bounds_are_printed_and_a_bad_share_is_refused() {
     let (out, err) = text(&o);
     assert!(o.status.success(), "{err}");
     assert!(!out.contains("within="), "{out}");
+}
+
+/// `appeal collect`'s CSV layout: an Episode column first, Duration last.
+fn write_episodes(path: &Path) {
+    let mut s = String::from("Episode,a,b,Duration\n");
+    for i in 0..300 {
+        let a = (i % 50) as f64;
+        let e = i / 30; // 10 episodes of 30 rows
+        s.push_str(&format!(
+            "{e},{a},{},{}\n",
+            (i % 7) as f64,
+            2.0 * a + e as f64
+        ));
+    }
+    std::fs::write(path, s).unwrap();
+}
+
+#[test]
+fn learn_holds_out_whole_episodes_and_reports_the_row_split_beside() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("d.csv");
+    write_episodes(&data);
+    let d = data.to_str().unwrap();
+    let m = dir.path().join("m.json");
+    let o = appeal(&["learn", d, "-o", m.to_str().unwrap(), "--quiet"]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    let n_of = |set: &str| -> Option<usize> {
+        out.lines()
+            .find(|l| l.split_whitespace().next() == Some(set))
+            .map(|l| l.split_whitespace().nth(1).unwrap().parse().unwrap())
+    };
+    // 20 % of 300 rows are 2 whole episodes of 30: 60 test rows, 240 to train on.
+    assert_eq!(n_of("train"), Some(240), "{out}");
+    assert_eq!(n_of("test"), Some(60), "{out}");
+    assert_eq!(n_of("by-row"), Some(60), "{out}");
+    assert!(out.contains("whole `Episode` groups"), "{out}");
+    // The episode id is no model input.
+    let model = std::fs::read_to_string(&m).unwrap();
+    assert!(!model.contains("\"Episode\""), "{model}");
+
+    // --split-by-row: rows held out, no by-row line; a missing --group column is an error.
+    let m2 = dir.path().join("m2.json");
+    let o = appeal(&[
+        "learn",
+        d,
+        "-o",
+        m2.to_str().unwrap(),
+        "--quiet",
+        "--split-by-row",
+    ]);
+    let (out, _) = text(&o);
+    assert!(o.status.success() && !out.contains("by-row"), "{out}");
+    let o = appeal(&[
+        "learn",
+        d,
+        "-o",
+        m2.to_str().unwrap(),
+        "--force",
+        "--group",
+        "Task",
+    ]);
+    let (_, err) = text(&o);
+    assert!(
+        !o.status.success() && err.contains("Task") && err.contains("d.csv"),
+        "{err}"
+    );
 }

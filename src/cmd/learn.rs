@@ -150,7 +150,7 @@ pub fn run(args: LearnArgs) -> anyhow::Result<()> {
         .unwrap_or_else(|| DEFAULT_GROUP.to_string());
     // The group column is an id, never a model input: taken out of every file that has it.
     let strip = |data: Dataset, path: &Path| -> anyhow::Result<(Dataset, Option<Vec<f64>>)> {
-        if data.feature_names().iter().any(|f| *f == group_col) {
+        if data.feature_names().contains(&group_col) {
             let (rest, g) = data.take_feature(&group_col, &path.display().to_string())?;
             Ok((rest, Some(g)))
         } else if args.group.is_some() {

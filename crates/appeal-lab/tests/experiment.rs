@@ -33,7 +33,16 @@ fn run_in(threads: usize, dir: &Path) {
     let result = pool
         .install(|| run_experiment(config, Overrides::default(), &Silent))
         .unwrap();
-    assert_eq!(result.examples.len(), 300);
+    // 300 to fit on and 20 % of all held out as whole episodes: 375 collected.
+    assert_eq!(result.examples.len(), 375);
+    assert_eq!(result.episodes_of.len(), 375);
+    let test = result.model.test.expect("held-out episodes");
+    assert!(
+        (60..=140).contains(&test.n),
+        "{} held out: whole episodes of about 75 examples",
+        test.n
+    );
+    assert_eq!(result.model.test_rows.map(|m| m.n), Some(test.n));
     assert_eq!(result.summaries.len(), 4);
     // Every method drove the 3-task tour twice.
     for s in &result.summaries {

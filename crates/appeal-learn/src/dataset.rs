@@ -302,7 +302,7 @@ impl Dataset {
             in_test.insert(g);
             n_test += size[&g];
         }
-        if n_test >= self.len() && self.len() > 0 {
+        if n_test >= self.len() && !self.is_empty() {
             return Err(LearnError::TooFewRows {
                 message: format!(
                     "{} groups of {} rows leave no training rows after the test groups; use a smaller test fraction or more groups",
