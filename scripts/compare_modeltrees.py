@@ -26,10 +26,10 @@ Run:
     /tmp/peers-venv/bin/python scripts/compare_modeltrees.py --seeds 1-10
     /tmp/peers-venv/bin/python scripts/compare_modeltrees.py --datasets cpu,servo --seeds 1-3 \
         --appeal-flags="--smoothing" --learners weka_m5p,m5py
-    # real navigation data from `appeal collect` (target Duration):
+    # real navigation data from `appeal collect` (target Duration; Episode is an id, no input):
     /tmp/peers-venv/bin/python scripts/compare_modeltrees.py --datasets none \
         --csv nav_office=out/office.csv --csv nav_willow=out/willow.csv --target Duration \
-        --seeds 1-10 --appeal-flags=--smoothing
+        --drop Episode --seeds 1-10 --no-timing
 Without the peers installed, --learners none still runs appeal alone on the splits.
 """
 import argparse

@@ -21,6 +21,7 @@
 //! let tree = ModelTree::params()
 //!     .leaves(LeafModel::SingleVariate)
 //!     .pruning(Pruning::M5)
+//!     .smoothing(false) // the leaves are then the fitted lines themselves
 //!     .fit(&data)?;
 //! assert_eq!(tree.n_leaves(), 2);
 //! assert!((tree.predict(&[4.0]) - 8.0).abs() < 1e-9);
