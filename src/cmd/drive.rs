@@ -19,9 +19,10 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use anyhow::{Context, bail};
+use appeal_agent::AgentConfig;
 use appeal_behaviour::scan_points::ScanObstacles;
 use appeal_behaviour::trace::{TraceRecord, TraceWriter, status_label};
-use appeal_behaviour::{BehaviourConfig, BehaviourContext, SetTarget, TaskStatus, run_task};
+use appeal_behaviour::{BehaviourContext, SetTarget, TaskStatus, run_task};
 use appeal_core::{Pose2, RobotEvent, Twist, Vec2};
 use appeal_map::{OccupancyGrid, load_map};
 use appeal_sim::SimRobot;
@@ -34,13 +35,13 @@ pub struct DriveArgs {
     /// The map (ROS map_server YAML).
     pub map: PathBuf,
     /// Start pose X,Y,THETA in the map frame (metres, radians).
-    #[arg(long, value_name = "X,Y,THETA", value_parser = parse_pose)]
+    #[arg(long, value_name = "X,Y,THETA")]
     pub from: Pose2,
     /// Target point X,Y in the map frame (metres).
-    #[arg(long, value_name = "X,Y", value_parser = parse_point)]
+    #[arg(long, value_name = "X,Y")]
     pub to: Vec2,
     /// Points to pass on the way, in order (repeat the option).
-    #[arg(long, value_name = "X,Y", value_parser = parse_point)]
+    #[arg(long, value_name = "X,Y")]
     pub via: Vec<Vec2>,
     /// Precision d of the final SetTarget, metres.
     #[arg(long, default_value_t = 0.2, value_name = "D")]
@@ -108,10 +109,9 @@ pub fn run(args: DriveArgs) -> anyhow::Result<()> {
         load_map(&args.map).with_context(|| format!("cannot load map {}", args.map.display()))?;
     let grid = map.grid;
     let sim = super::common::load_sim(args.sim.as_deref(), args.world.as_deref())?;
-    let mut behaviour = BehaviourConfig::default();
-    behaviour.dwa = behaviour
-        .dwa
-        .limited_to(sim.robot.v_max, sim.robot.omega_max());
+    let behaviour = AgentConfig::default()
+        .for_robot(sim.robot.limits())
+        .behaviour;
     let ctx = BehaviourContext::new(&grid, behaviour.clone())?;
 
     let mut targets: Vec<(Vec2, f64)> = args.via.iter().map(|&p| (p, VIA_PRECISION)).collect();
@@ -323,24 +323,4 @@ impl Trajectory<'_> {
         pic.save_png(path)?;
         Ok(())
     }
-}
-
-fn numbers(s: &str, n: usize, what: &str) -> Result<Vec<f64>, String> {
-    let v: Result<Vec<f64>, _> = s.split(',').map(|p| p.trim().parse::<f64>()).collect();
-    match v {
-        Ok(v) if v.len() == n && v.iter().all(|x| x.is_finite()) => Ok(v),
-        _ => Err(format!(
-            "expected {what}: {n} comma-separated finite numbers, got `{s}`"
-        )),
-    }
-}
-
-fn parse_pose(s: &str) -> Result<Pose2, String> {
-    let v = numbers(s, 3, "X,Y,THETA (metres, radians)")?;
-    Ok(Pose2::new(v[0], v[1], v[2]))
-}
-
-fn parse_point(s: &str) -> Result<Vec2, String> {
-    let v = numbers(s, 2, "X,Y (metres)")?;
-    Ok(Vec2::new(v[0], v[1]))
 }

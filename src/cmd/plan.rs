@@ -30,10 +30,10 @@ pub struct PlanArgs {
     #[arg(required_unless_present = "movingai", conflicts_with = "movingai")]
     pub map: Option<PathBuf>,
     /// Start point X,Y in the map frame (metres).
-    #[arg(long, value_name = "X,Y", value_parser = parse_point, required_unless_present = "movingai")]
+    #[arg(long, value_name = "X,Y", required_unless_present = "movingai")]
     pub from: Option<Vec2>,
     /// Goal point X,Y in the map frame (metres).
-    #[arg(long, value_name = "X,Y", value_parser = parse_point, required_unless_present = "movingai")]
+    #[arg(long, value_name = "X,Y", required_unless_present = "movingai")]
     pub to: Option<Vec2>,
     /// Robot radius, metres: cells closer to an obstacle are not traversable.
     #[arg(long, default_value_t = CostMapParams::default().robot_radius, value_name = "M")]
@@ -231,16 +231,4 @@ fn run_movingai(map_path: &Path, scen: Option<&Path>, method: MethodArg) -> anyh
 
 fn ms(t: Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1e3
-}
-
-fn parse_point(s: &str) -> Result<Vec2, String> {
-    let v: Vec<f64> = s
-        .split(',')
-        .map(|p| p.trim().parse::<f64>())
-        .collect::<Result<_, _>>()
-        .map_err(|_| format!("expected X,Y in metres, got `{s}`"))?;
-    match v[..] {
-        [x, y] if x.is_finite() && y.is_finite() => Ok(Vec2::new(x, y)),
-        _ => Err(format!("expected X,Y in metres, got `{s}`")),
-    }
 }

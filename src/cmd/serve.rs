@@ -26,7 +26,7 @@ pub struct ServeArgs {
     pub goals: Option<PathBuf>,
     /// Where the robot starts, X,Y,THETA in the map frame (metres, radians). Default: the first
     /// goal, facing +x.
-    #[arg(long, value_name = "X,Y,THETA", value_parser = parse_pose)]
+    #[arg(long, value_name = "X,Y,THETA")]
     pub start: Option<Pose2>,
     /// A learned model of ApproachPoint durations (for the projecting policies).
     #[arg(long, value_name = "model.json")]
@@ -145,21 +145,4 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
         println!("appeal serve: open http://{addr}/  (Ctrl-C stops)");
     })?;
     Ok(())
-}
-
-fn parse_pose(s: &str) -> Result<Pose2, String> {
-    let v: Vec<f64> = s
-        .split(',')
-        .map(|p| {
-            p.trim()
-                .parse::<f64>()
-                .map_err(|_| format!("`{s}` is not X,Y,THETA (metres, radians)"))
-        })
-        .collect::<Result<_, _>>()?;
-    if v.len() != 3 || v.iter().any(|x| !x.is_finite()) {
-        return Err(format!(
-            "`{s}` is not X,Y,THETA: three finite numbers (metres, radians)"
-        ));
-    }
-    Ok(Pose2::new(v[0], v[1], v[2]))
 }

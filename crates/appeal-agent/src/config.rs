@@ -82,13 +82,15 @@ pub enum ConfigError {
         message: String,
     },
     #[error("agent config field `costmap`: {0}")]
-    CostMap(String),
+    CostMap(#[source] appeal_mdp::ConfigError),
     #[error("agent config field `segmentation`: {0}")]
-    Segmentation(String),
+    Segmentation(#[source] appeal_map::SegmentationParamsError),
     #[error("agent config field `behaviour`: {0}")]
-    Behaviour(String),
+    Behaviour(#[source] appeal_behaviour::ConfigError),
     #[error("agent config field `localization`: {0}")]
-    Localization(String),
+    Localization(#[source] appeal_localization::LocalizationError),
+    #[error("agent config field `world_model.update`: {0}")]
+    MapUpdate(#[source] appeal_localization::ParamsError),
 }
 
 fn field(field: &'static str, message: impl Into<String>) -> ConfigError {
@@ -99,6 +101,14 @@ fn field(field: &'static str, message: impl Into<String>) -> ConfigError {
 }
 
 impl AgentConfig {
+    /// The config fitted to a robot: the behaviour layer never commands more than the robot can
+    /// do. Every setup (the lab's scenarios, `drive`, the web) goes through this before building
+    /// the [`World`](crate::World), whatever the [`Robot`](appeal_core::Robot) is.
+    pub fn for_robot(mut self, limits: appeal_core::RobotLimits) -> Self {
+        self.behaviour.dwa = self.behaviour.dwa.for_robot(limits);
+        self
+    }
+
     /// The clearance (m, between cell centres, as the cost map measures it) the MDP planner
     /// requires of every cell of a path on a map of `resolution`: the cost map's radius, but never
     /// less than the least distance the dynamic window keeps from an obstacle
@@ -154,15 +164,11 @@ impl AgentConfig {
                 ),
             ));
         }
-        self.costmap
-            .validate()
-            .map_err(|e| ConfigError::CostMap(e.to_string()))?;
+        self.costmap.validate().map_err(ConfigError::CostMap)?;
         self.segmentation
             .validate()
-            .map_err(|e| ConfigError::Segmentation(e.to_string()))?;
-        self.behaviour
-            .validate()
-            .map_err(|e| ConfigError::Behaviour(e.to_string()))?;
+            .map_err(ConfigError::Segmentation)?;
+        self.behaviour.validate().map_err(ConfigError::Behaviour)?;
         positive("world_model.period", self.world_model.period)?;
         positive(
             "world_model.max_position_std",
@@ -172,10 +178,10 @@ impl AgentConfig {
         self.world_model
             .update
             .validate()
-            .map_err(|e| ConfigError::Localization(format!("world_model.update: {e}")))?;
+            .map_err(ConfigError::MapUpdate)?;
         if let LocalizationConfig::MonteCarlo(p) = &self.localization {
             p.validate()
-                .map_err(|e| ConfigError::Localization(e.to_string()))?;
+                .map_err(|e| ConfigError::Localization(e.into()))?;
         }
         Ok(())
     }

@@ -1,7 +1,10 @@
-//! The one run loop: observe → tick the executive → command → advance.
+//! The one control loop: observe → tick the executive → command → advance.
 //!
-//! Every command that moves the robot (run, collect, experiment, serve) goes through [`run`], so
-//! they all behave alike and a real robot only has to implement [`Robot`].
+//! [`step`] is the one place where the executive meets a [`Robot`]; [`run`] repeats it until the
+//! executive is idle. `run`, `collect`, `experiment` and `stress` go through [`run`] (by way of the
+//! lab's `run_mission`); the web's simulation thread, which paces itself against the wall clock
+//! and takes requests between steps, calls [`step`] itself. A real robot only has to implement
+//! [`Robot`] to be driven by all of them.
 
 use crate::executive::{ExecEvent, Executive};
 use appeal_core::{Observation, Robot, Twist};
@@ -34,6 +37,26 @@ pub enum Flow {
     Stop,
 }
 
+/// The control period of the executive's configuration: how much robot time one [`step`] covers.
+pub fn control_period(exec: &Executive) -> Duration {
+    Duration::from_secs_f64(exec.world().config().control_period)
+}
+
+/// One control step on an observation just taken: the executive ticks (its events land in
+/// `events`, cleared first) and its command goes to the robot. The caller then lets
+/// [`control_period`] of robot time pass with [`Robot::advance`].
+pub fn step<R: Robot>(
+    robot: &mut R,
+    exec: &mut Executive,
+    obs: &Observation,
+    events: &mut Vec<ExecEvent>,
+) -> Result<Twist, R::Error> {
+    events.clear();
+    let command = exec.tick(obs, events);
+    robot.command(command)?;
+    Ok(command)
+}
+
 /// Runs the executive against a robot until it is idle, `limit` of robot time has passed since
 /// the call, or the observer says stop. The observer sees the robot (for ground truth in
 /// simulation, never used for decisions) and each step.
@@ -43,7 +66,7 @@ pub fn run<R: Robot>(
     limit: Duration,
     mut observer: impl FnMut(&R, &StepView<'_>) -> Flow,
 ) -> Result<RunEnd, R::Error> {
-    let dt = Duration::from_secs_f64(exec.world().config().control_period);
+    let dt = control_period(exec);
     let mut events = Vec::new();
     let mut deadline = None;
     loop {
@@ -53,9 +76,7 @@ pub fn run<R: Robot>(
             robot.command(Twist::STOP)?;
             return Ok(RunEnd::TimeLimit);
         }
-        events.clear();
-        let command = exec.tick(&obs, &mut events);
-        robot.command(command)?;
+        let command = step(robot, exec, &obs, &mut events)?;
         let view = StepView {
             observation: &obs,
             command,

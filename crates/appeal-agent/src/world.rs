@@ -7,6 +7,8 @@
 //! (Section 3), and the same goal always gives the same policy, so it is computed once.
 
 use crate::config::{AgentConfig, ConfigError};
+use crate::executive::Executive;
+use crate::expansion::ExpansionPolicy;
 use crate::localizer::{DeadReckoning, LocalizationConfig, Localizer};
 use appeal_behaviour::BehaviourContext;
 use appeal_core::Pose2;
@@ -37,17 +39,17 @@ impl World {
         config.validate()?;
         let field = DistanceField::from_grid(&grid, Obstacles::OccupiedOrUnknown);
         let segmentation = Segmentation::compute(&grid, &config.segmentation)
-            .map_err(|e| ConfigError::Segmentation(e.to_string()))?;
+            .map_err(ConfigError::Segmentation)?;
         let radius = config.planning_radius(grid.resolution());
         let costmap_params = CostMapParams {
             robot_radius: radius,
             preferred_clearance: config.costmap.preferred_clearance.max(radius),
             ..config.costmap
         };
-        let costmap = CostMap::from_distance(&grid, &field, costmap_params)
-            .map_err(|e| ConfigError::CostMap(e.to_string()))?;
+        let costmap =
+            CostMap::from_distance(&grid, &field, costmap_params).map_err(ConfigError::CostMap)?;
         let behaviour = BehaviourContext::with_field(&field, config.behaviour.clone())
-            .map_err(|e| ConfigError::Behaviour(e.to_string()))?;
+            .map_err(ConfigError::Behaviour)?;
         Ok(World {
             field,
             grid,
@@ -106,11 +108,25 @@ impl World {
                     start,
                     seed,
                 )
-                .map_err(|e| ConfigError::Localization(e.to_string()))?;
+                .map_err(ConfigError::Localization)?;
                 Ok(Box::new(mcl))
             }
             _ => Ok(Box::new(DeadReckoning::new(start))),
         }
+    }
+
+    /// An execution layer on this world for a robot known to start at `start`, with the configured
+    /// localizer (seeded by `seed`) and `policy` for MDPgoto's expansions. The one way every
+    /// command and the web build an [`Executive`]; the robot itself is the caller's (any
+    /// [`Robot`](appeal_core::Robot)).
+    pub fn executive(
+        self: &Arc<Self>,
+        start: Pose2,
+        policy: Box<dyn ExpansionPolicy>,
+        seed: u64,
+    ) -> Result<Executive, ConfigError> {
+        let localizer = self.localizer(start, seed)?;
+        Ok(Executive::new(Arc::clone(self), localizer, policy))
     }
 
     /// Checks before the robot moves that `goal` can be reached from `start`.

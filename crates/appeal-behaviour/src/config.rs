@@ -103,6 +103,11 @@ impl DwaConfig {
         self
     }
 
+    /// [`limited_to`](Self::limited_to) the robot's [`RobotLimits`](appeal_core::RobotLimits).
+    pub fn for_robot(self, limits: appeal_core::RobotLimits) -> Self {
+        self.limited_to(limits.max_speed, limits.max_turn_rate)
+    }
+
     /// Radius kept clear of obstacles: footprint plus margin.
     pub fn clear_radius(&self) -> f64 {
         self.robot_radius + self.safety_margin

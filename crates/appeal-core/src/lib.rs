@@ -12,12 +12,14 @@
 
 mod failure;
 mod geometry;
+mod parse;
 mod robot;
 mod scan;
 mod twist;
 
 pub use failure::Failure;
 pub use geometry::{Pose2, Vec2, normalize_angle};
-pub use robot::{Observation, Robot, RobotEvent};
+pub use parse::ParseGeometryError;
+pub use robot::{Observation, Robot, RobotEvent, RobotLimits};
 pub use scan::LaserScan;
 pub use twist::Twist;

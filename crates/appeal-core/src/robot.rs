@@ -30,6 +30,17 @@ pub struct Observation {
     pub events: Vec<RobotEvent>,
 }
 
+/// The most the robot can do; the controller never commands more. Known from the robot's
+/// configuration before it is built, because the execution layer's world model is set up for it
+/// once and shared by every run.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RobotLimits {
+    /// Forward speed, m/s.
+    pub max_speed: f64,
+    /// Turn rate, rad/s.
+    pub max_turn_rate: f64,
+}
+
 /// The robot as the controller sees it, simulated or real.
 ///
 /// # Protocol

@@ -17,5 +17,5 @@ pub mod scenario;
 pub mod stats;
 pub mod stress;
 
-pub use mission::{MissionOptions, MissionResult, TrajectoryPoint, run_mission};
+pub use mission::{MissionOptions, MissionResult, TrajectoryPoint, drive_mission, run_mission};
 pub use scenario::{Scenario, ScenarioError};

@@ -1,16 +1,20 @@
 //! One mission: the robot drives a sequence of goals with one expansion policy.
 //!
-//! This is what `appeal run` does, what data collection repeats with RANDOM expansions, and what
-//! an experiment repeats per method and run. It records what the reports and pictures need: the
+//! This is what `appeal run` does, what data collection and stress runs repeat with RANDOM
+//! expansions, and what an experiment repeats per method and run. [`run_mission`] drives the
+//! simulated robot; [`drive_mission`] any [`Robot`], through the one control loop
+//! ([`appeal_agent::run`]). It records what the reports and pictures need: the
 //! task reports, the execution log, the true trajectory tagged with the expansion in use, and the
 //! plans.
 
 use crate::scenario::{Scenario, ScenarioError};
 use appeal_agent::domain::ExpansionRecord;
 use appeal_agent::{
-    ApproachRecord, ExecEvent, ExpansionPolicy, Flow, NavigationTask, RunEnd, TaskReport, run,
+    ApproachRecord, ExecEvent, Executive, ExpansionPolicy, Flow, NavigationTask, RunEnd, StepView,
+    TaskReport, run,
 };
-use appeal_core::{Pose2, RobotEvent};
+use appeal_core::{Pose2, Robot, RobotEvent};
+use appeal_sim::SimRobot;
 use std::time::Duration;
 use thiserror::Error;
 
@@ -21,6 +25,9 @@ pub enum MissionError {
     Scenario(#[from] Box<ScenarioError>),
     #[error("the simulated robot failed: {0}")]
     Robot(#[from] appeal_sim::SimError),
+    /// The robot failed while driving (its own error type, whatever the robot is).
+    #[error("the robot failed: {0}")]
+    Drive(#[source] Box<dyn std::error::Error + Send + Sync>),
     #[error("a mission needs at least two goals (a start and a destination)")]
     TooShort,
 }
@@ -114,22 +121,51 @@ pub fn task_name(scenario: &Scenario, a: usize, b: usize) -> String {
 }
 
 /// Drives the goal sequence `sequence` (indices into the scenario's goals; the robot starts at
-/// the first) with `policy`; `seed` seeds the simulator. `on_task` is called as each task ends.
+/// the first) with `policy` on the simulated robot; `seed` seeds the simulator. `on_task` is
+/// called as each task ends.
 pub fn run_mission(
     scenario: &Scenario,
     sequence: &[usize],
     policy: Box<dyn ExpansionPolicy>,
     seed: u64,
     options: &MissionOptions,
-    mut on_task: impl FnMut(&TaskReport),
+    on_task: impl FnMut(&TaskReport),
 ) -> Result<MissionResult, MissionError> {
     if sequence.len() < 2 {
         return Err(MissionError::TooShort);
     }
     let start = scenario.start_pose(sequence[0], sequence[1]);
     let mut robot = scenario.robot(start, seed)?;
-    let policy_name = policy.name();
-    let mut exec = scenario.executive(start, policy, seed ^ 0x6d63_6c00)?;
+    let exec = scenario.executive(start, policy, seed ^ 0x6d63_6c00)?;
+    drive_mission(
+        scenario,
+        &mut robot,
+        exec,
+        sequence,
+        options,
+        |r: &SimRobot, _| r.true_pose(),
+        on_task,
+    )
+}
+
+/// Drives the goal sequence with any [`Robot`]: the executive (from
+/// [`Scenario::executive`], at the robot's start) gets one navigation task per pair of goals and
+/// [`run`] drives them. `truth` says where the robot really is, for the trajectory only (reports
+/// and pictures, never decisions): the simulator's ground truth, or for a robot without one the
+/// step's pose estimate.
+pub fn drive_mission<R: Robot>(
+    scenario: &Scenario,
+    robot: &mut R,
+    mut exec: Executive,
+    sequence: &[usize],
+    options: &MissionOptions,
+    truth: impl Fn(&R, &StepView<'_>) -> Pose2,
+    mut on_task: impl FnMut(&TaskReport),
+) -> Result<MissionResult, MissionError> {
+    if sequence.len() < 2 {
+        return Err(MissionError::TooShort);
+    }
+    let policy_name = exec.expansion_policy().name();
     for (i, w) in sequence.windows(2).enumerate() {
         exec.push(NavigationTask {
             id: i as u64,
@@ -151,7 +187,7 @@ pub fn run_mission(
     };
     let mut expansion = None;
     let mut last_t = 0.0;
-    let end = run(&mut robot, &mut exec, options.limit, |r, step| {
+    let end = run(robot, &mut exec, options.limit, |r, step| {
         let obs = step.observation;
         last_t = obs.stamp.as_secs_f64();
         result.collisions += obs
@@ -184,13 +220,14 @@ pub fn run_mission(
         if options.trajectory {
             result.trajectory.push(TrajectoryPoint {
                 t: last_t,
-                truth: r.true_pose(),
+                truth: truth(r, step),
                 estimate: step.estimate,
                 expansion,
             });
         }
         Flow::Continue
-    })?;
+    })
+    .map_err(|e| MissionError::Drive(Box::new(e)))?;
     result.end = end;
     result.seconds = last_t;
     result.policy_stats = exec.expansion_policy().stats();

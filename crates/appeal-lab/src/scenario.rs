@@ -20,8 +20,16 @@ pub enum ScenarioError {
     /// A simulator or world file (the error names the file).
     #[error(transparent)]
     Sim(Box<appeal_sim::ConfigError>),
-    #[error("{path}: {message}")]
-    AgentConfig { path: PathBuf, message: String },
+    #[error("{path}: cannot read: {source}")]
+    ReadAgentConfig {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{path}: {source}")]
+    AgentConfig {
+        path: PathBuf,
+        source: Box<toml::de::Error>,
+    },
     #[error("the execution layer's configuration: {0}")]
     Agent(#[from] appeal_agent::ConfigError),
     #[error("office generator: {0}")]
@@ -69,13 +77,13 @@ pub struct Scenario {
 
 /// Loads an [`AgentConfig`] from a TOML file.
 pub fn load_agent_config(path: &Path) -> Result<AgentConfig, ScenarioError> {
-    let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::AgentConfig {
+    let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::ReadAgentConfig {
         path: path.to_owned(),
-        message: format!("cannot read: {e}"),
+        source,
     })?;
     toml::from_str(&text).map_err(|e| ScenarioError::AgentConfig {
         path: path.to_owned(),
-        message: e.to_string(),
+        source: Box::new(e),
     })
 }
 
@@ -123,17 +131,12 @@ impl Scenario {
         grid: OccupancyGrid,
         goals: Vec<Goal>,
         sim: SimConfig,
-        mut agent: AgentConfig,
+        agent: AgentConfig,
     ) -> Result<Self, ScenarioError> {
         if goals.len() < 2 {
             return Err(ScenarioError::TooFewGoals(goals.len()));
         }
-        // The controller may not ask for more than the robot can do.
-        agent.behaviour.dwa = agent
-            .behaviour
-            .dwa
-            .clone()
-            .limited_to(sim.robot.v_max, sim.robot.omega_max());
+        let agent = agent.for_robot(sim.robot.limits());
         let radius = agent.planning_radius(grid.resolution());
         appeal_map::validate_goals_for_radius(&grid, radius, &goals)?;
         let world = Arc::new(World::new(grid.clone(), agent)?);
@@ -216,7 +219,6 @@ impl Scenario {
         policy: Box<dyn ExpansionPolicy>,
         seed: u64,
     ) -> Result<Executive, ScenarioError> {
-        let localizer = self.world.localizer(start, seed)?;
-        Ok(Executive::new(Arc::clone(&self.world), localizer, policy))
+        Ok(self.world.executive(start, policy, seed)?)
     }
 }

@@ -93,6 +93,14 @@ impl Default for RobotConfig {
 }
 
 impl RobotConfig {
+    /// What the controller may command of this robot.
+    pub fn limits(&self) -> appeal_core::RobotLimits {
+        appeal_core::RobotLimits {
+            max_speed: self.v_max,
+            max_turn_rate: self.omega_max(),
+        }
+    }
+
     /// Largest turn rate, rad/s.
     pub fn omega_max(&self) -> f64 {
         self.omega_max_deg.to_radians()

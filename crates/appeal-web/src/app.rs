@@ -7,7 +7,7 @@ use crate::options::{Limits, ServeOptions};
 use crate::policy::{PolicyContext, make_policy};
 use crate::protocol::{MAX_SPEED, MIN_SPEED};
 use crate::sim::{Action, LoopConfig, Published, Request, SimLoop};
-use appeal_agent::{CostModel, Executive, ExpansionPolicy, ProjectionMode, World};
+use appeal_agent::{CostModel, ExpansionPolicy, ProjectionMode, World};
 use appeal_core::Vec2;
 use appeal_map::Goal;
 use appeal_mdp::{Endpoint, PlanError};
@@ -39,7 +39,7 @@ pub(crate) fn build(options: ServeOptions) -> Result<Arc<AppState>, SetupError> 
         map_name,
         goals,
         start,
-        mut agent,
+        agent,
         sim,
         seed,
         policy,
@@ -56,12 +56,7 @@ pub(crate) fn build(options: ServeOptions) -> Result<Arc<AppState>, SetupError> 
     if !(publish_hz.is_finite() && (10.0..=60.0).contains(&publish_hz)) {
         return Err(SetupError::PublishRate(publish_hz));
     }
-    // The behaviour layer must not command more than the robot can do (as `appeal drive` does).
-    agent.behaviour.dwa = agent
-        .behaviour
-        .dwa
-        .clone()
-        .limited_to(sim.robot.v_max, sim.robot.omega_max());
+    let agent = agent.for_robot(sim.robot.limits());
     let world = Arc::new(World::new(grid, agent.clone())?);
     world
         .costmap()
@@ -87,8 +82,7 @@ pub(crate) fn build(options: ServeOptions) -> Result<Arc<AppState>, SetupError> 
         .seed(seed)
         .keep_clear(&keep)
         .build()?;
-    let localizer = world.localizer(start, seed)?;
-    let exec = Executive::new(Arc::clone(&world), localizer, expansion);
+    let exec = world.executive(start, expansion, seed)?;
     let images = MapImages::new(world.grid(), world.segmentation())?;
     let info = MapInfo::new(
         world.grid(),

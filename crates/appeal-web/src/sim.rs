@@ -1,7 +1,8 @@
 //! The simulation thread: one robot, one executive, one task queue, paced against the wall clock.
 //!
-//! The thread owns the simulated robot and the execution layer and drives the one control loop
-//! (observe → executive tick → command → advance) at `speed` × real time. Between control steps it
+//! The thread owns the simulated robot and the execution layer and drives the one control loop's
+//! [`step`](appeal_agent::run::step) (observe → executive tick → command → advance) at `speed` ×
+//! real time. Between control steps it
 //! takes requests from the web handlers over a channel and publishes what happened to every viewer
 //! at the publish rate through a `watch` channel: the latest state, serialized once, shared by all
 //! viewers, so a slow viewer skips frames instead of slowing the robot down.
@@ -150,7 +151,7 @@ impl SimLoop {
         config: LoopConfig,
         publisher: watch::Sender<Arc<Published>>,
     ) -> Result<Self, appeal_sim::SimError> {
-        let dt = Duration::from_secs_f64(exec.world().config().control_period);
+        let dt = appeal_agent::run::control_period(&exec);
         let obs = robot.observe()?;
         let now = Instant::now();
         let mut s = SimLoop {
@@ -252,16 +253,15 @@ impl SimLoop {
         self.anchor_steps = 0;
     }
 
-    /// One control step.
+    /// One control step: the control loop's [`step`](appeal_agent::run::step), then the
+    /// robot time of a control period.
     fn step(&mut self) -> Result<(), appeal_sim::SimError> {
         let obs = self.robot.observe()?;
         if obs.events.contains(&RobotEvent::Collision) {
             self.collisions += 1;
         }
         let mut events = std::mem::take(&mut self.events);
-        events.clear();
-        let cmd = self.exec.tick(&obs, &mut events);
-        self.robot.command(cmd)?;
+        appeal_agent::run::step(&mut self.robot, &mut self.exec, &obs, &mut events)?;
         self.absorb(&events);
         self.events = events;
         self.obs = obs;
