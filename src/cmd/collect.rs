@@ -1,11 +1,10 @@
 //! `appeal collect`: training data for the cost model, from the robot's own executions.
 
-use super::common::{ScenarioArgs, write_file};
+use super::common::{JobsArg, OutputArgs, ScenarioArgs, SeedArg, write_file};
 use anyhow::{Context, bail};
 use appeal_lab::collect::{CollectOptions, collect, write_csv};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::Write;
-use std::path::PathBuf;
 use std::time::Instant;
 
 /// Collect training examples: random goals, random expansions, one row per ApproachPoint.
@@ -16,6 +15,10 @@ use std::time::Instant;
 /// narrow/passage/free-passage counters, …), the chosen expansion and the measured Duration. The
 /// full execution log goes beside it as OUT.jsonl.
 #[derive(Debug, clap::Args)]
+#[command(mut_arg("out", |a| a
+    .help("Output CSV")
+    .value_name("DATA.csv")
+    .default_value("out/data.csv")))]
 pub struct CollectArgs {
     #[command(flatten)]
     pub scenario: ScenarioArgs,
@@ -25,23 +28,12 @@ pub struct CollectArgs {
     /// Navigation tasks per episode (each episode is one seeded robot).
     #[arg(long, default_value_t = 10)]
     pub tasks_per_episode: usize,
-    /// Seed of everything random: goals, expansions, the simulator.
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
-    /// Worker threads (default: all cores). The data does not depend on it.
-    #[arg(long)]
-    pub jobs: Option<usize>,
-    /// Output CSV.
-    #[arg(
-        short = 'o',
-        long = "out",
-        value_name = "DATA.csv",
-        default_value = "out/data.csv"
-    )]
-    pub out: PathBuf,
-    /// Overwrite existing output files.
-    #[arg(long)]
-    pub force: bool,
+    #[command(flatten)]
+    pub seed: SeedArg,
+    #[command(flatten)]
+    pub jobs: JobsArg,
+    #[command(flatten)]
+    pub output: OutputArgs,
 }
 
 pub fn run(args: CollectArgs) -> anyhow::Result<()> {
@@ -51,19 +43,24 @@ pub fn run(args: CollectArgs) -> anyhow::Result<()> {
     if args.tasks_per_episode == 0 {
         bail!("--tasks-per-episode must be at least 1");
     }
-    let log_path = args.out.with_extension("jsonl");
-    for p in [&args.out, &log_path] {
-        if p.exists() && !args.force {
+    let log_path = args.output.out.with_extension("jsonl");
+    for p in [&args.output.out, &log_path] {
+        if p.exists() && !args.output.force {
             bail!("{} exists; pass --force to overwrite it", p.display());
         }
     }
-    if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
+    if let Some(dir) = args
+        .output
+        .out
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+    {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     }
     let scenario = args.scenario.load()?;
     let opts = CollectOptions {
         examples: args.examples,
-        seed: args.seed,
+        seed: args.seed.seed,
         tasks_per_episode: args.tasks_per_episode,
         ..CollectOptions::default()
     };
@@ -76,17 +73,14 @@ pub fn run(args: CollectArgs) -> anyhow::Result<()> {
         .progress_chars("=> "),
     );
     let started = Instant::now();
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(args.jobs.unwrap_or(0))
-        .build()
-        .context("cannot start worker threads")?;
+    let pool = args.jobs.pool()?;
     let collection = pool.install(|| collect(&scenario, &opts, |n| bar.set_position(n as u64)))?;
     bar.finish_and_clear();
     let wall = started.elapsed().as_secs_f64();
 
     let mut csv = Vec::new();
     write_csv(&collection.examples, &mut csv)?;
-    write_file(&args.out, csv)?;
+    write_file(&args.output.out, csv)?;
     let mut log = std::io::BufWriter::new(
         std::fs::File::create(&log_path)
             .with_context(|| format!("cannot write {}", log_path.display()))?,
@@ -109,6 +103,10 @@ pub fn run(args: CollectArgs) -> anyhow::Result<()> {
         wall,
         collection.simulated_seconds / wall.max(1e-9)
     );
-    println!("wrote {} and {}", args.out.display(), log_path.display());
+    println!(
+        "wrote {} and {}",
+        args.output.out.display(),
+        log_path.display()
+    );
     Ok(())
 }

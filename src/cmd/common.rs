@@ -29,6 +29,46 @@ pub struct ScenarioArgs {
     pub config: Option<PathBuf>,
 }
 
+/// Where a command writes and whether it may replace what is there: `-o` and `--force`, the same
+/// on every command. A command that wants a default directory or another help text says so with
+/// `#[command(mut_arg("out", …))]`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct OutputArgs {
+    /// Output directory.
+    #[arg(short = 'o', long = "out", value_name = "OUT")]
+    pub out: PathBuf,
+    /// Overwrite existing output files.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// `--seed`: what every random choice of the command derives from (a command may change its
+/// default or help with `mut_arg("seed", …)`).
+#[derive(Debug, Clone, Copy, clap::Args)]
+pub struct SeedArg {
+    /// Seed of everything random: goals, expansions, the simulator.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
+
+/// `--jobs`: worker threads of the commands that run episodes in parallel.
+#[derive(Debug, Clone, Copy, clap::Args)]
+pub struct JobsArg {
+    /// Worker threads (default: all cores). The result does not depend on it.
+    #[arg(long)]
+    pub jobs: Option<usize>,
+}
+
+impl JobsArg {
+    /// A thread pool of `--jobs` threads.
+    pub fn pool(&self) -> anyhow::Result<rayon::ThreadPool> {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(self.jobs.unwrap_or(0))
+            .build()
+            .context("cannot start worker threads")
+    }
+}
+
 /// The simulated robot: SIM.toml (or a Pioneer II) with WORLD.toml's boxes, people and noise.
 pub fn load_sim(sim: Option<&Path>, world: Option<&Path>) -> anyhow::Result<SimConfig> {
     let mut config = match sim {

@@ -18,6 +18,7 @@ use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
+use super::common::{OutputArgs, SeedArg};
 use anyhow::{Context, bail};
 use appeal_agent::AgentConfig;
 use appeal_behaviour::scan_points::ScanObstacles;
@@ -31,6 +32,9 @@ use clap::ValueEnum;
 
 /// Drive the simulated robot with SetTarget from a start pose to a target point.
 #[derive(Debug, clap::Args)]
+#[command(mut_arg("seed", |a| a
+    .help("Seed of the simulator's noise, boxes and people")
+    .default_value("0")))]
 pub struct DriveArgs {
     /// The map (ROS map_server YAML).
     pub map: PathBuf,
@@ -46,9 +50,8 @@ pub struct DriveArgs {
     /// Precision d of the final SetTarget, metres.
     #[arg(long, default_value_t = 0.2, value_name = "D")]
     pub precision: f64,
-    /// Seed of the simulator's noise, boxes and people.
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
+    #[command(flatten)]
+    pub seed: SeedArg,
     /// How the world differs from the map (WORLD.toml: boxes, people, noise).
     #[arg(long, value_name = "WORLD.toml")]
     pub world: Option<PathBuf>,
@@ -61,12 +64,8 @@ pub struct DriveArgs {
     /// Give up after this much robot time, seconds.
     #[arg(long, default_value_t = 600.0, value_name = "S")]
     pub limit: f64,
-    /// Output directory.
-    #[arg(short = 'o', long = "out", value_name = "OUT")]
-    pub out: PathBuf,
-    /// Overwrite existing output files.
-    #[arg(long)]
-    pub force: bool,
+    #[command(flatten)]
+    pub output: OutputArgs,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -99,8 +98,8 @@ pub fn run(args: DriveArgs) -> anyhow::Result<()> {
         "sim.toml",
         "behaviour.json",
     ]
-    .map(|f| args.out.join(f));
-    if !args.force
+    .map(|f| args.output.out.join(f));
+    if !args.output.force
         && let Some(p) = outputs.iter().find(|p| p.exists())
     {
         bail!("{} exists; pass --force to overwrite", p.display());
@@ -124,13 +123,13 @@ pub fn run(args: DriveArgs) -> anyhow::Result<()> {
     let keep: Vec<Vec2> = targets.iter().map(|t| t.0).collect();
     let mut robot = SimRobot::builder(&grid, &sim)
         .start(args.from)
-        .seed(args.seed)
+        .seed(args.seed.seed)
         .keep_clear(&keep)
         .build()
         .with_context(|| format!("cannot place the robot at {:?}", args.from))?;
 
-    fs::create_dir_all(&args.out)
-        .with_context(|| format!("cannot create {}", args.out.display()))?;
+    fs::create_dir_all(&args.output.out)
+        .with_context(|| format!("cannot create {}", args.output.out.display()))?;
     let file = fs::File::create(&outputs[0])
         .with_context(|| format!("cannot write {}", outputs[0].display()))?;
     let mut trace = TraceWriter::new(BufWriter::new(file));
@@ -241,7 +240,7 @@ pub fn run(args: DriveArgs) -> anyhow::Result<()> {
         .with_context(|| format!("cannot write {}", outputs[3].display()))?;
     let title = format!(
         "appeal drive: {verdict} after {total:.1} s (seed {})",
-        args.seed
+        args.seed.seed
     );
     let picture = Trajectory {
         path: &path,
@@ -260,7 +259,7 @@ pub fn run(args: DriveArgs) -> anyhow::Result<()> {
     picture
         .save(&grid, &outputs[1])
         .with_context(|| format!("cannot draw {}", outputs[1].display()))?;
-    println!("wrote {}", args.out.display());
+    println!("wrote {}", args.output.out.display());
     Ok(())
 }
 

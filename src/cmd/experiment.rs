@@ -21,6 +21,10 @@ pub struct ExperimentArgs {
     /// The goal points of --map; the tour is its first goals (as many as the file's tour has).
     #[arg(long, requires = "map")]
     pub goals: Option<PathBuf>,
+    /// The execution layer's configuration (AGENT.toml), as for `appeal run` (overrides the
+    /// file's `scenario.agent`).
+    #[arg(long = "config", value_name = "AGENT.toml")]
+    pub agent: Option<PathBuf>,
     /// Use this cost model instead of collecting data and learning one (e.g. a model learned on
     /// another map, to see how much of the gain transfers).
     #[arg(long, value_name = "MODEL.json")]
@@ -216,6 +220,9 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
             config.scenario.tour_length = config.scenario.tour.len();
             config.scenario.tour.clear();
         }
+    }
+    if let Some(agent) = &args.agent {
+        config.scenario.agent = Some(agent.clone());
     }
     if let Some(runs) = args.runs {
         config.evaluate.runs = runs as usize;

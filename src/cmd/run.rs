@@ -1,6 +1,8 @@
 //! `appeal run`: a mission through the simulator with one expansion policy.
 
-use super::common::{ScenarioArgs, parse_sequence, prepare_out_dir, write_file};
+use super::common::{
+    OutputArgs, ScenarioArgs, SeedArg, parse_sequence, prepare_out_dir, write_file,
+};
 use anyhow::Context;
 use appeal_agent::{PolicySpec, PolicyStats, ProjectionMode, TaskReport};
 use appeal_lab::pictures::save_mission_picture;
@@ -17,6 +19,8 @@ use std::path::PathBuf;
 /// with alternative expansions when one fails. Writes OUT/summary.json, OUT/approach_points.jsonl
 /// (the execution log), OUT/plan.txt (the HTN plan of every task) and OUT/trajectory.png.
 #[derive(Debug, clap::Args)]
+#[command(mut_arg("out", |a| a.default_value("out/run")))]
+#[command(mut_arg("seed", |a| a.help("Seed of the simulator (noise, boxes, people) and of RANDOM")))]
 pub struct RunArgs {
     #[command(flatten)]
     pub scenario: ScenarioArgs,
@@ -35,20 +39,10 @@ pub struct RunArgs {
     /// timing and are not reproducible.
     #[arg(long = "async")]
     pub asynchronous: bool,
-    /// Seed of the simulator (noise, boxes, people) and of RANDOM.
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
-    /// Output directory.
-    #[arg(
-        short = 'o',
-        long = "out",
-        value_name = "OUT",
-        default_value = "out/run"
-    )]
-    pub out: PathBuf,
-    /// Overwrite existing output files.
-    #[arg(long)]
-    pub force: bool,
+    #[command(flatten)]
+    pub seed: SeedArg,
+    #[command(flatten)]
+    pub output: OutputArgs,
 }
 
 const FILES: [&str; 5] = [
@@ -103,7 +97,7 @@ impl ProjectionReport {
 }
 
 pub fn run(args: RunArgs) -> anyhow::Result<()> {
-    prepare_out_dir(&args.out, &FILES, args.force)?;
+    prepare_out_dir(&args.output.out, &FILES, args.output.force)?;
     let scenario = args.scenario.load()?;
     let sequence = parse_sequence(&scenario, args.sequence.as_deref())?;
     scenario.check_sequence(&sequence)?;
@@ -116,7 +110,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         &args.policy,
         args.model.as_deref(),
         &scenario,
-        args.seed,
+        args.seed.seed,
         mode,
     )?;
 
@@ -131,7 +125,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         &scenario,
         &sequence,
         policy,
-        args.seed,
+        args.seed.seed,
         &MissionOptions::default(),
         |r| {
             bar.println(format!(
@@ -148,7 +142,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
 
     let summary = Summary {
         policy: result.policy.clone(),
-        seed: args.seed,
+        seed: args.seed.seed,
         tasks: &result.reports,
         total_seconds: result.total_seconds(),
         failures: result.failures(),
@@ -158,10 +152,10 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         projection: result.policy_stats.as_ref().map(ProjectionReport::new),
     };
     write_file(
-        &args.out.join("summary.json"),
+        &args.output.out.join("summary.json"),
         serde_json::to_string_pretty(&summary)?,
     )?;
-    let log_path = args.out.join("approach_points.jsonl");
+    let log_path = args.output.out.join("approach_points.jsonl");
     let mut log = std::io::BufWriter::new(
         std::fs::File::create(&log_path)
             .with_context(|| format!("cannot write {}", log_path.display()))?,
@@ -172,9 +166,9 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     }
     log.flush()
         .with_context(|| format!("cannot write {}", log_path.display()))?;
-    write_file(&args.out.join("plan.txt"), result.plans.join("\n"))?;
+    write_file(&args.output.out.join("plan.txt"), result.plans.join("\n"))?;
     write_file(
-        &args.out.join("config.json"),
+        &args.output.out.join("config.json"),
         serde_json::to_string_pretty(&serde_json::json!({
             "agent": scenario.world.config(),
             "sim": scenario.sim,
@@ -185,9 +179,14 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         result.policy,
         result.total_seconds(),
         result.reports.len(),
-        args.seed
+        args.seed.seed
     );
-    save_mission_picture(&scenario, &result, &title, &args.out.join("trajectory.png"))?;
+    save_mission_picture(
+        &scenario,
+        &result,
+        &title,
+        &args.output.out.join("trajectory.png"),
+    )?;
     println!(
         "{}: {} tasks, {:.1} s in all, {} failed, {} ApproachPoints, {} recoveries, {} collisions",
         result.policy,
@@ -211,6 +210,6 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
             p.stale
         );
     }
-    println!("wrote {}", args.out.display());
+    println!("wrote {}", args.output.out.display());
     Ok(())
 }

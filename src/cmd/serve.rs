@@ -13,8 +13,9 @@ use anyhow::{Context, bail};
 use appeal_agent::{LearnedModel, ProjectionMode};
 use appeal_core::Pose2;
 use appeal_map::{OfficeParams, generate_office, load_goals, load_map, validate_goals_for_radius};
-use appeal_sim::{SimConfig, WorldFile};
 use appeal_web::ServeOptions;
+
+use super::common::{load_agent, load_sim};
 
 /// Serve the simulated robot on a web page: give it navigation tasks and watch it plan.
 #[derive(Debug, clap::Args)]
@@ -60,6 +61,9 @@ pub struct ServeArgs {
     /// A full simulator config (SIM.toml); defaults to the Pioneer II defaults.
     #[arg(long, value_name = "SIM.toml")]
     pub sim: Option<PathBuf>,
+    /// The execution layer's configuration (AGENT.toml), as for `appeal run`.
+    #[arg(long, value_name = "AGENT.toml")]
+    pub config: Option<PathBuf>,
     /// People walking about (without --world).
     #[arg(long, default_value_t = 2)]
     pub people: usize,
@@ -102,16 +106,10 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
             (office.grid, office.goals, "generated office".to_owned())
         }
     };
-    let mut sim = match &args.sim {
-        Some(p) => SimConfig::load(p)?,
-        None => SimConfig::default(),
-    };
-    match &args.world {
-        Some(w) => WorldFile::load(w)?.apply_to(&mut sim),
-        None => {
-            sim.world.people.count = args.people;
-            sim.world.boxes.count = args.boxes;
-        }
+    let mut sim = load_sim(args.sim.as_deref(), args.world.as_deref())?;
+    if args.world.is_none() {
+        sim.world.people.count = args.people;
+        sim.world.boxes.count = args.boxes;
     }
     if !goals.is_empty() {
         validate_goals_for_radius(&grid, sim.robot.radius, &goals)
@@ -125,6 +123,7 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
     let mut options = ServeOptions::new(grid, goals, start);
     options.map_name = map_name;
     options.sim = sim;
+    options.agent = load_agent(args.config.as_deref())?;
     options.seed = args.seed;
     options.policy = args.policy;
     if let Some(path) = &args.model {

@@ -1,6 +1,8 @@
 //! `appeal stress`: how reliable is navigation when the world is not the map?
 
-use super::common::{ScenarioArgs, load_agent, load_sim, prepare_out_dir, write_file};
+use super::common::{
+    JobsArg, OutputArgs, ScenarioArgs, SeedArg, load_agent, load_sim, prepare_out_dir, write_file,
+};
 use anyhow::{Context, bail};
 use appeal_agent::{PolicySpec, ProjectionMode};
 use appeal_lab::Scenario;
@@ -21,6 +23,9 @@ use std::time::Instant;
 /// command that reproduces each; the paper reports fewer than 1 in 1000. Writes OUT/stress.json,
 /// OUT/failures.txt (the HTN plan of every failed task) and OUT/failures/*.png (its trajectory).
 #[derive(Debug, clap::Args)]
+#[command(mut_arg("out", |a| a.default_value("out/stress")))]
+#[command(mut_arg("seed", |a| a
+    .help("Seed of the episodes (their simulator seeds, policies and goal sequences)")))]
 pub struct StressArgs {
     #[command(flatten)]
     pub scenario: ScenarioArgs,
@@ -42,23 +47,12 @@ pub struct StressArgs {
     /// Learned cost model for proj (made by `appeal learn`).
     #[arg(long, value_name = "MODEL.json")]
     pub model: Option<PathBuf>,
-    /// Seed of the episodes (their simulator seeds, policies and goal sequences).
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
-    /// Worker threads (default: all cores). The result does not depend on it.
-    #[arg(long)]
-    pub jobs: Option<usize>,
-    /// Output directory.
-    #[arg(
-        short = 'o',
-        long = "out",
-        value_name = "OUT",
-        default_value = "out/stress"
-    )]
-    pub out: PathBuf,
-    /// Overwrite existing output files.
-    #[arg(long)]
-    pub force: bool,
+    #[command(flatten)]
+    pub seed: SeedArg,
+    #[command(flatten)]
+    pub jobs: JobsArg,
+    #[command(flatten)]
+    pub output: OutputArgs,
 }
 
 const FILES: [&str; 3] = ["stress.json", "failures.txt", "failures"];
@@ -104,9 +98,9 @@ pub fn run(mut args: StressArgs) -> anyhow::Result<()> {
     }
     let spread = args.scenario.map.is_some() && args.scenario.goals.is_none();
     if spread {
-        prepare_out_dir(&args.out, &["goals.yaml"], args.force)?;
+        prepare_out_dir(&args.output.out, &["goals.yaml"], args.output.force)?;
     }
-    prepare_out_dir(&args.out, &FILES, args.force)?;
+    prepare_out_dir(&args.output.out, &FILES, args.output.force)?;
     if spread {
         args.scenario.goals = Some(spread_goals(&args)?);
     }
@@ -127,23 +121,20 @@ pub fn run(mut args: StressArgs) -> anyhow::Result<()> {
         }
         (None, false) => None,
     };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(args.jobs.unwrap_or(0))
-        .build()
-        .context("cannot start worker threads")?;
+    let pool = args.jobs.pool()?;
     let first = args.scenario.office_seed;
     let seeds: Vec<u64> = match &map {
         Some(_) => vec![first],
         None => (0..args.offices).map(|k| first + k).collect(),
     };
-    let pictures = args.out.join("failures");
+    let pictures = args.output.out.join("failures");
     clear_old_pictures(&pictures)?;
     std::fs::create_dir_all(&pictures)
         .with_context(|| format!("cannot create {}", pictures.display()))?;
     let opts = StressOptions {
         tasks: args.tasks,
         tasks_per_episode: args.tasks_per_episode,
-        seed: args.seed,
+        seed: args.seed.seed,
         pictures: Some(pictures),
     };
 
@@ -184,13 +175,16 @@ pub fn run(mut args: StressArgs) -> anyhow::Result<()> {
         c.reproduce = Some(args.reproduce(c.office_seed, c.seed, &c.sequence));
     }
     write_file(
-        &args.out.join("stress.json"),
+        &args.output.out.join("stress.json"),
         serde_json::to_string_pretty(&report)?,
     )?;
     let site = args.scenario.map.as_deref();
-    write_file(&args.out.join("failures.txt"), failures_text(&report, site))?;
+    write_file(
+        &args.output.out.join("failures.txt"),
+        failures_text(&report, site),
+    )?;
     print_report(&report, wall, site);
-    println!("wrote {}", args.out.display());
+    println!("wrote {}", args.output.out.display());
     Ok(())
 }
 
@@ -231,11 +225,11 @@ fn spread_goals(args: &StressArgs) -> anyhow::Result<PathBuf> {
         count: args.goal_count,
         clearance: appeal_map::goals::DEFAULT_SPREAD_CLEARANCE,
         robot_radius: agent.planning_radius(map.grid.resolution()),
-        seed: args.seed,
+        seed: args.seed.seed,
     };
     let out = appeal_map::spread_goals(&map.grid, &spread)
         .with_context(|| format!("cannot spread goals over {}", map_path.display()))?;
-    let path = args.out.join("goals.yaml");
+    let path = args.output.out.join("goals.yaml");
     appeal_map::save_goals(&path, &out.goals, true)?;
     println!(
         "spread {} goals over {:.0} m² of {} → {}",

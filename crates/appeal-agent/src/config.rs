@@ -1,6 +1,8 @@
 //! The execution layer's configuration: one typed, documented file section per concern.
 
+use crate::coded::CodedRules;
 use crate::localizer::LocalizationConfig;
+use crate::projection::ProjectionParams;
 use crate::world_model::WorldModelConfig;
 use appeal_behaviour::BehaviourConfig;
 use appeal_map::SegmentationParams;
@@ -51,6 +53,10 @@ pub struct AgentConfig {
     pub localization: LocalizationConfig,
     /// The world model beside the static map: unexpected obstacles from the laser, replanning.
     pub world_model: WorldModelConfig,
+    /// The thresholds of CODED's hand-written rules.
+    pub coded: CodedRules,
+    /// How PROJ(k) searches. Its `horizon` is not set here but by the policy's name (`proj:K`).
+    pub projection: ProjectionParams,
 }
 
 impl Default for AgentConfig {
@@ -69,6 +75,8 @@ impl Default for AgentConfig {
             behaviour: BehaviourConfig::default(),
             localization: LocalizationConfig::default(),
             world_model: WorldModelConfig::default(),
+            coded: CodedRules::default(),
+            projection: ProjectionParams::default(),
         }
     }
 }
@@ -183,6 +191,30 @@ impl AgentConfig {
             p.validate()
                 .map_err(|e| ConfigError::Localization(e.into()))?;
         }
+        let c = &self.coded;
+        for (name, v) in [
+            ("coded.near", c.near),
+            ("coded.mid", c.mid),
+            ("coded.far", c.far),
+            ("coded.sharp_turn", c.sharp_turn),
+            ("coded.gentle_turn", c.gentle_turn),
+            ("coded.straight_far", c.straight_far),
+            ("coded.straight_mid", c.straight_mid),
+        ] {
+            positive(name, v)?;
+        }
+        let p = &self.projection;
+        if p.horizon.is_some() {
+            return Err(field(
+                "projection.horizon",
+                "is set by the policy's name (--policy proj:K), not in the config",
+            ));
+        }
+        positive("projection.position_tolerance", p.position_tolerance)?;
+        positive("projection.heading_tolerance", p.heading_tolerance)?;
+        if p.max_nodes == 0 {
+            return Err(field("projection.max_nodes", "must be at least 1"));
+        }
         Ok(())
     }
 
@@ -227,5 +259,21 @@ mod tests {
             ..AgentConfig::default()
         };
         assert!(c.validate().is_err());
+    }
+
+    #[test]
+    fn coded_and_projection_settings_are_read_and_checked() {
+        let c: AgentConfig =
+            serde_json::from_str(r#"{"coded": {"near": 1.0}, "projection": {"max_nodes": 500}}"#)
+                .unwrap();
+        assert_eq!(c.coded.near, 1.0);
+        assert_eq!(c.coded.far, CodedRules::default().far);
+        assert_eq!(c.projection.max_nodes, 500);
+        c.validate().unwrap();
+        let c: AgentConfig = serde_json::from_str(r#"{"projection": {"horizon": 2}}"#).unwrap();
+        let e = c.validate().unwrap_err().to_string();
+        assert!(e.contains("projection.horizon"), "{e}");
+        let c: AgentConfig = serde_json::from_str(r#"{"coded": {"mid": -1.0}}"#).unwrap();
+        assert!(c.validate().unwrap_err().to_string().contains("coded.mid"));
     }
 }

@@ -116,12 +116,12 @@ impl PolicySpec {
         match self {
             PolicySpec::Default => Ok(Box::new(DefaultPolicy::new(config.default_index()))),
             PolicySpec::Random => Ok(Box::new(RandomPolicy::new(seed))),
-            PolicySpec::Coded => Ok(Box::new(CodedPolicy::default())),
+            PolicySpec::Coded => Ok(Box::new(CodedPolicy::new(config.coded))),
             PolicySpec::Proj(horizon) => {
                 let model = model.ok_or(PolicyError::NeedsModel(*self))?;
                 let params = ProjectionParams {
                     horizon: *horizon,
-                    ..ProjectionParams::default()
+                    ..config.projection
                 };
                 Ok(Box::new(ProjectionPolicy::new(model, params, mode, world)?))
             }

@@ -101,9 +101,9 @@ impl DynamicWindow {
     /// than twice the clear radius. Then, while no new scan point is within reach (a passage of
     /// the map alone), the floor radius holds for the map even while the robot is still outside
     /// every margin: with the clear radius, each arc into such a
-    /// passage met its threshold within the first step, nothing that moved was admissible, and
-    /// the robot stood in front of a passage it fits through (Intel lab: a 0.69 m gap between two
-    /// specks of clutter, 1 of 40 tasks "stuck").
+    /// passage meets its threshold within the first step, nothing that moves is admissible, and
+    /// the robot stands in front of a passage it fits through (the regression test is in
+    /// `tests/reliability.rs`, on the Intel lab map).
     pub fn narrow_ahead(&mut self, narrow: bool) {
         self.narrow = narrow;
     }

@@ -1,10 +1,15 @@
 //! appeal-lab: the experiments of the paper's Section 5 and the statistics to judge them.
 //!
 //! Contents:
-//! - [`scenario`]: a map, goals, the simulated world and the execution layer's world model.
+//! - [`scenario`]: a map, goals, the simulated world and the execution layer's world model, set up
+//!   for the robot's limits.
+//! - [`mission`]: one robot driving a goal sequence with one expansion policy, through the one
+//!   control loop ([`appeal_agent::run`]); [`drive_mission`] takes any [`appeal_core::Robot`].
 //! - [`collect`]: training data from RANDOM expansions between random goals.
 //! - [`experiment`]: the paper's experiments — collect, learn, evaluate, test, report.
-//! - [`mission`]: one robot driving a goal sequence with one expansion policy.
+//! - [`stress`]: reliability over many random tasks among boxes and people, each failure with the
+//!   command that reproduces it.
+//! - [`pictures`]: trajectories and failed tasks drawn over the map.
 //! - [`stats`]: the randomized paired t-test (Cohen 1995), the paired t-test, confidence intervals,
 //!   and the table of pairwise significance probabilities (the paper's Table 1).
 

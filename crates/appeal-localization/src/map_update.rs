@@ -49,10 +49,9 @@ pub struct MapUpdateParams {
     /// A beam that ends within `static_margin + range · tan(angular_margin)` of an obstacle of the
     /// static map hit that obstacle, seen from a slightly wrong heading, deg. Default 0. On a big
     /// real map, where the estimate's heading error is larger, walls seen at range from the
-    /// estimate show up as new obstacle cells beside them, each one an MDP replan: collecting 700
-    /// examples on Willow Garage took 177 s with 0° and 76 s with 2°. But a box standing near a
-    /// wall or in a doorway then goes unseen: `appeal stress` (1000 tasks, busy world) failed 3
-    /// tasks with 0°, 5 with 1° and 7 with 2°. Reliability first; raise it for large real maps.
+    /// estimate show up as new obstacle cells beside them, each one an MDP replan; a margin saves
+    /// those replans, but a box standing near a wall or in a doorway then goes unseen and more
+    /// tasks fail. Reliability first; raise it for large real maps.
     pub angular_margin_deg: f64,
 }
 

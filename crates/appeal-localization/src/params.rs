@@ -162,8 +162,7 @@ pub struct SensorParams {
 /// particles has hit something the map lacks — a box across a doorway, a person — and is left out
 /// of the update. Without it such beams pull the estimate: the likelihood field scores a box in
 /// a doorway best from a pose where the box's face lies on a door jamb, and a robot turning in
-/// front of the box drifts sideways and then in heading until it is lost (found with
-/// `appeal stress`).
+/// front of the box drifts sideways and then in heading until it is lost (`tests/sim_unmapped.rs`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct BeamSkipParams {

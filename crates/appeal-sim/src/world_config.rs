@@ -130,8 +130,8 @@ pub struct PeopleConfig {
     /// After turning round, the person keeps away from where the robot stood for this long, s:
     /// no way they pick passes nearer to it than they are, so they wait for the robot to get
     /// through a door rather than walk back into it. Default 20. (With 0, a person in a room whose
-    /// door the robot waits in keeps coming back to the door, and both wait until the robot's task
-    /// runs out of time: found with `appeal stress`.)
+    /// door the robot waits in keeps coming back to the door: the regression test is in
+    /// `people.rs`.)
     pub keep_away: f64,
 }
 

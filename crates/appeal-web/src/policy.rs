@@ -1,4 +1,4 @@
-//! Expansion policies by name: the one place `--policy` and the page's policy menu go through.
+//! Expansion policies by name for the page: `appeal serve --policy` and the page's policy menu.
 //!
 //! The names are the execution layer's [`PolicySpec`]: `default`, `random`, `coded`, `proj`
 //! (unlimited horizon), `proj:K` or `PROJ(K)`. Projecting policies need a learned model
@@ -25,9 +25,8 @@ pub struct PolicyContext<'a> {
     pub mode: ProjectionMode,
 }
 
-/// The expansion policy called `name`.
-///
-/// The one place the page and `--policy` build policies through.
+/// The expansion policy called `name`, with the reasons a viewer can act on when it cannot be
+/// built. Like every command's `--policy`, it ends in [`PolicySpec::build`].
 pub fn make_policy(
     name: &str,
     ctx: &PolicyContext<'_>,

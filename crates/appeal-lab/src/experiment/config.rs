@@ -40,6 +40,8 @@ pub struct ScenarioSection {
     pub map: Option<PathBuf>,
     /// The goals file of `map`.
     pub goals: Option<PathBuf>,
+    /// The execution layer's configuration (an `AGENT.toml`); without it, the defaults.
+    pub agent: Option<PathBuf>,
     /// Seed of the generated office.
     pub office_seed: u64,
     /// The goal points of the tour, by name, in order; the tour returns to the first. Without
@@ -150,6 +152,7 @@ impl Default for ScenarioSection {
         ScenarioSection {
             map: None,
             goals: None,
+            agent: None,
             office_seed: 1,
             tour: Vec::new(),
             tour_length: 20,
@@ -234,7 +237,8 @@ impl ExperimentConfig {
         })?;
         let mut config = Self::parse(&text, path)?;
         let base = path.parent().unwrap_or(Path::new(""));
-        for p in [&mut config.scenario.map, &mut config.scenario.goals]
+        let sc = &mut config.scenario;
+        for p in [&mut sc.map, &mut sc.goals, &mut sc.agent]
             .into_iter()
             .flatten()
         {

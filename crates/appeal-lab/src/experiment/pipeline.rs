@@ -227,7 +227,10 @@ pub fn experiment_scenario(config: &ExperimentConfig) -> Result<Scenario, Experi
 fn scenario_in(config: &ExperimentConfig, world: &WorldFile) -> Result<Scenario, ExperimentError> {
     let mut sim = SimConfig::default();
     world.apply_to(&mut sim);
-    let agent = AgentConfig::default();
+    let agent = match &config.scenario.agent {
+        Some(path) => crate::scenario::load_agent_config(path)?,
+        None => AgentConfig::default(),
+    };
     let scenario = match (&config.scenario.map, &config.scenario.goals) {
         (Some(map), Some(goals)) => Scenario::from_files(map, goals, sim, agent)?,
         _ => Scenario::generated(config.scenario.office_seed, sim, agent)?,
