@@ -15,16 +15,18 @@ use appeal_core::Pose2;
 use appeal_map::{OfficeParams, generate_office, load_goals, load_map, validate_goals_for_radius};
 use appeal_web::ServeOptions;
 
-use super::common::{load_agent, load_sim};
+use super::common::{ScenarioArgs, SeedArg, load_agent, load_sim};
 
 /// Serve the simulated robot on a web page: give it navigation tasks and watch it plan.
 #[derive(Debug, clap::Args)]
+#[command(mut_arg("seed", |a| a
+    .help("Seed of the simulator's noise, boxes and people, and of RANDOM")
+    .default_value("0")))]
 pub struct ServeArgs {
-    /// The map (ROS map_server YAML). Default: the bundled generated office and its goals.
-    pub map: Option<PathBuf>,
-    /// Named goals offered on the page (goals YAML: `goals: [{name, x, y}, …]`).
-    #[arg(long, value_name = "GOALS.yaml")]
-    pub goals: Option<PathBuf>,
+    /// The map and its goals (offered on the page by name; optional with a MAP), the world, the
+    /// robot and the execution layer's configuration, as for `appeal run`.
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
     /// Where the robot starts, X,Y,THETA in the map frame (metres, radians). Default: the first
     /// goal, facing +x.
     #[arg(long, value_name = "X,Y,THETA")]
@@ -45,25 +47,14 @@ pub struct ServeArgs {
     /// Address to listen on. Keep 127.0.0.1 unless others on the network should steer the robot.
     #[arg(long, default_value = "127.0.0.1", value_name = "ADDR")]
     pub bind: IpAddr,
-    /// Seed of the simulator's noise, boxes and people, and of RANDOM.
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
+    #[command(flatten)]
+    pub seed: SeedArg,
     /// Simulated seconds per wall-clock second at start (0.1 to 50).
     #[arg(long, default_value_t = 1.0)]
     pub speed: f64,
     /// Start with the simulation paused.
     #[arg(long)]
     pub paused: bool,
-    /// How the world differs from the map (WORLD.toml: boxes, people, noise). Replaces
-    /// --people and --boxes.
-    #[arg(long, value_name = "WORLD.toml")]
-    pub world: Option<PathBuf>,
-    /// A full simulator config (SIM.toml); defaults to the Pioneer II defaults.
-    #[arg(long, value_name = "SIM.toml")]
-    pub sim: Option<PathBuf>,
-    /// The execution layer's configuration (AGENT.toml), as for `appeal run`.
-    #[arg(long, value_name = "AGENT.toml")]
-    pub config: Option<PathBuf>,
     /// People walking about (without --world).
     #[arg(long, default_value_t = 2)]
     pub people: usize,
@@ -82,11 +73,12 @@ pub enum Projection {
 }
 
 pub fn run(args: ServeArgs) -> anyhow::Result<()> {
-    let (grid, goals, map_name) = match &args.map {
+    let sc = &args.scenario;
+    let (grid, goals, map_name) = match &sc.map {
         Some(path) => {
             let map =
                 load_map(path).with_context(|| format!("cannot load map {}", path.display()))?;
-            let goals = match &args.goals {
+            let goals = match &sc.goals {
                 Some(g) => {
                     load_goals(g).with_context(|| format!("cannot load goals {}", g.display()))?
                 }
@@ -98,16 +90,16 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
             (map.grid, goals, name)
         }
         None => {
-            if args.goals.is_some() {
+            if sc.goals.is_some() {
                 bail!("--goals needs a MAP: the bundled office comes with its own goals");
             }
-            let office = generate_office(&OfficeParams::default())
+            let office = generate_office(&OfficeParams::with_seed(sc.office_seed))
                 .context("cannot generate the bundled office")?;
             (office.grid, office.goals, "generated office".to_owned())
         }
     };
-    let mut sim = load_sim(args.sim.as_deref(), args.world.as_deref())?;
-    if args.world.is_none() {
+    let mut sim = load_sim(sc.sim.as_deref(), sc.world.as_deref())?;
+    if sc.world.is_none() {
         sim.world.people.count = args.people;
         sim.world.boxes.count = args.boxes;
     }
@@ -123,8 +115,8 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
     let mut options = ServeOptions::new(grid, goals, start);
     options.map_name = map_name;
     options.sim = sim;
-    options.agent = load_agent(args.config.as_deref())?;
-    options.seed = args.seed;
+    options.agent = load_agent(sc.config.as_deref())?;
+    options.seed = args.seed.seed;
     options.policy = args.policy;
     if let Some(path) = &args.model {
         let model = LearnedModel::load(path)

@@ -136,7 +136,7 @@ pub fn run_mission(
     }
     let start = scenario.start_pose(sequence[0], sequence[1]);
     let mut robot = scenario.robot(start, seed)?;
-    let exec = scenario.executive(start, policy, seed ^ 0x6d63_6c00)?;
+    let exec = scenario.executive(start, policy, localizer_seed(seed))?;
     drive_mission(
         scenario,
         &mut robot,
@@ -146,6 +146,11 @@ pub fn run_mission(
         |r: &SimRobot, _| r.true_pose(),
         on_task,
     )
+}
+
+/// The localizer's seed in a mission whose simulator has `seed`.
+pub fn localizer_seed(seed: u64) -> u64 {
+    seed ^ 0x6d63_6c00
 }
 
 /// Drives the goal sequence with any [`Robot`]: the executive (from
