@@ -1,6 +1,6 @@
 //! `appeal collect`: training data for the cost model, from the robot's own executions.
 
-use super::common::{ScenarioArgs, write_file};
+use super::common::{JobsArg, OutputArgs, ScenarioArgs, SeedArg, write_file};
 use anyhow::{Context, bail};
 use appeal_lab::collect::{CollectOptions, collect_with, write_csv};
 use appeal_lab::collect_store::{CollectManifest, EpisodeStore};
@@ -8,7 +8,6 @@ use appeal_lab::experiment::checkpoint::sha256_hex;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::collections::BTreeMap;
 use std::io::Write;
-use std::path::PathBuf;
 use std::time::Instant;
 
 /// Collect training examples: random goals, random expansions, one row per ApproachPoint.
@@ -21,6 +20,10 @@ use std::time::Instant;
 /// full execution log goes beside it as OUT.jsonl. The default 8750 examples leave the paper's
 /// 7000 to fit on after `appeal learn` holds out its default 20 %.
 #[derive(Debug, clap::Args)]
+#[command(mut_arg("out", |a| a
+    .help("Output CSV")
+    .value_name("DATA.csv")
+    .default_value("out/data.csv")))]
 pub struct CollectArgs {
     #[command(flatten)]
     pub scenario: ScenarioArgs,
@@ -30,23 +33,12 @@ pub struct CollectArgs {
     /// Navigation tasks per episode (each episode is one seeded robot).
     #[arg(long, default_value_t = 10)]
     pub tasks_per_episode: usize,
-    /// Seed of everything random: goals, expansions, the simulator.
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
-    /// Worker threads (default: all cores). The data does not depend on it.
-    #[arg(long)]
-    pub jobs: Option<usize>,
-    /// Output CSV.
-    #[arg(
-        short = 'o',
-        long = "out",
-        value_name = "DATA.csv",
-        default_value = "out/data.csv"
-    )]
-    pub out: PathBuf,
-    /// Overwrite existing output files.
-    #[arg(long)]
-    pub force: bool,
+    #[command(flatten)]
+    pub seed: SeedArg,
+    #[command(flatten)]
+    pub jobs: JobsArg,
+    #[command(flatten)]
+    pub output: OutputArgs,
     /// Continue the killed collection of OUT from its checkpoints (OUT.checkpoints/, one file per
     /// finished episode): the data set is the one an uninterrupted run writes. Refused when the
     /// options, input files or version differ.
@@ -62,7 +54,7 @@ fn inputs(args: &CollectArgs) -> anyhow::Result<BTreeMap<String, String>> {
             "tasks_per_episode".into(),
             args.tasks_per_episode.to_string(),
         ),
-        ("seed".into(), args.seed.to_string()),
+        ("seed".into(), args.seed.seed.to_string()),
         ("office_seed".into(), args.scenario.office_seed.to_string()),
     ]);
     let s = &args.scenario;
@@ -88,15 +80,15 @@ pub fn run(args: CollectArgs) -> anyhow::Result<()> {
     if args.tasks_per_episode == 0 {
         bail!("--tasks-per-episode must be at least 1");
     }
-    let log_path = args.out.with_extension("jsonl");
-    let checkpoints = EpisodeStore::path(&args.out);
+    let log_path = args.output.out.with_extension("jsonl");
+    let checkpoints = EpisodeStore::path(&args.output.out);
     if !args.resume {
-        for p in [&args.out, &log_path] {
-            if p.exists() && !args.force {
+        for p in [&args.output.out, &log_path] {
+            if p.exists() && !args.output.force {
                 bail!("{} exists; pass --force to overwrite it", p.display());
             }
         }
-        if checkpoints.exists() && !args.force {
+        if checkpoints.exists() && !args.output.force {
             bail!(
                 "{} holds the checkpoints of an unfinished collection: pass --resume to continue \
                  it, or --force to start over",
@@ -104,13 +96,18 @@ pub fn run(args: CollectArgs) -> anyhow::Result<()> {
             );
         }
     }
-    if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
+    if let Some(dir) = args
+        .output
+        .out
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+    {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     }
     let scenario = args.scenario.load()?;
     let opts = CollectOptions {
         examples: args.examples,
-        seed: args.seed,
+        seed: args.seed.seed,
         tasks_per_episode: args.tasks_per_episode,
         ..CollectOptions::default()
     };
@@ -123,19 +120,20 @@ pub fn run(args: CollectArgs) -> anyhow::Result<()> {
         .progress_chars("=> "),
     );
     let started = Instant::now();
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(args.jobs.unwrap_or(0))
-        .build()
-        .context("cannot start worker threads")?;
-    let dir = args.out.parent().filter(|d| !d.as_os_str().is_empty());
+    let pool = args.jobs.pool()?;
+    let dir = args
+        .output
+        .out
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty());
     let dir = dir.unwrap_or(std::path::Path::new("."));
     appeal_lab::atomic::remove_stray_temporaries(dir)
         .with_context(|| format!("cannot clear {}", dir.display()))?;
     let manifest = CollectManifest::new(inputs(&args)?);
     let store = if args.resume {
-        EpisodeStore::resume(&args.out, &manifest)?
+        EpisodeStore::resume(&args.output.out, &manifest)?
     } else {
-        EpisodeStore::create(&args.out, &manifest)?
+        EpisodeStore::create(&args.output.out, &manifest)?
     };
     let collection = pool.install(|| {
         collect_with(
@@ -151,7 +149,7 @@ pub fn run(args: CollectArgs) -> anyhow::Result<()> {
 
     let mut csv = Vec::new();
     write_csv(&collection.examples, &collection.episodes_of, &mut csv)?;
-    write_file(&args.out, csv)?;
+    write_file(&args.output.out, csv)?;
     let mut log = Vec::new();
     for a in &collection.examples {
         serde_json::to_writer(&mut log, a)?;
@@ -172,6 +170,10 @@ pub fn run(args: CollectArgs) -> anyhow::Result<()> {
         wall,
         collection.simulated_seconds / wall.max(1e-9)
     );
-    println!("wrote {} and {}", args.out.display(), log_path.display());
+    println!(
+        "wrote {} and {}",
+        args.output.out.display(),
+        log_path.display()
+    );
     Ok(())
 }

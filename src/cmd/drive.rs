@@ -18,10 +18,12 @@ use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
+use super::common::{OutputArgs, SeedArg};
 use anyhow::{Context, bail};
+use appeal_agent::AgentConfig;
 use appeal_behaviour::scan_points::ScanObstacles;
 use appeal_behaviour::trace::{TraceRecord, TraceWriter, status_label};
-use appeal_behaviour::{BehaviourConfig, BehaviourContext, SetTarget, TaskStatus, run_task};
+use appeal_behaviour::{BehaviourContext, SetTarget, TaskStatus, run_task};
 use appeal_core::{Pose2, RobotEvent, Twist, Vec2};
 use appeal_map::{OccupancyGrid, load_map};
 use appeal_sim::SimRobot;
@@ -30,24 +32,26 @@ use clap::ValueEnum;
 
 /// Drive the simulated robot with SetTarget from a start pose to a target point.
 #[derive(Debug, clap::Args)]
+#[command(mut_arg("seed", |a| a
+    .help("Seed of the simulator's noise, boxes and people")
+    .default_value("0")))]
 pub struct DriveArgs {
     /// The map (ROS map_server YAML).
     pub map: PathBuf,
     /// Start pose X,Y,THETA in the map frame (metres, radians).
-    #[arg(long, value_name = "X,Y,THETA", value_parser = parse_pose)]
+    #[arg(long, value_name = "X,Y,THETA")]
     pub from: Pose2,
     /// Target point X,Y in the map frame (metres).
-    #[arg(long, value_name = "X,Y", value_parser = parse_point)]
+    #[arg(long, value_name = "X,Y")]
     pub to: Vec2,
     /// Points to pass on the way, in order (repeat the option).
-    #[arg(long, value_name = "X,Y", value_parser = parse_point)]
+    #[arg(long, value_name = "X,Y")]
     pub via: Vec<Vec2>,
     /// Precision d of the final SetTarget, metres.
     #[arg(long, default_value_t = 0.2, value_name = "D")]
     pub precision: f64,
-    /// Seed of the simulator's noise, boxes and people.
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
+    #[command(flatten)]
+    pub seed: SeedArg,
     /// How the world differs from the map (WORLD.toml: boxes, people, noise).
     #[arg(long, value_name = "WORLD.toml")]
     pub world: Option<PathBuf>,
@@ -60,12 +64,8 @@ pub struct DriveArgs {
     /// Give up after this much robot time, seconds.
     #[arg(long, default_value_t = 600.0, value_name = "S")]
     pub limit: f64,
-    /// Output directory.
-    #[arg(short = 'o', long = "out", value_name = "OUT")]
-    pub out: PathBuf,
-    /// Overwrite existing output files.
-    #[arg(long)]
-    pub force: bool,
+    #[command(flatten)]
+    pub output: OutputArgs,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -98,8 +98,8 @@ pub fn run(args: DriveArgs) -> anyhow::Result<()> {
         "sim.toml",
         "behaviour.json",
     ]
-    .map(|f| args.out.join(f));
-    if !args.force
+    .map(|f| args.output.out.join(f));
+    if !args.output.force
         && let Some(p) = outputs.iter().find(|p| p.exists())
     {
         bail!("{} exists; pass --force to overwrite", p.display());
@@ -108,10 +108,9 @@ pub fn run(args: DriveArgs) -> anyhow::Result<()> {
         load_map(&args.map).with_context(|| format!("cannot load map {}", args.map.display()))?;
     let grid = map.grid;
     let sim = super::common::load_sim(args.sim.as_deref(), args.world.as_deref())?;
-    let mut behaviour = BehaviourConfig::default();
-    behaviour.dwa = behaviour
-        .dwa
-        .limited_to(sim.robot.v_max, sim.robot.omega_max());
+    let behaviour = AgentConfig::default()
+        .for_robot(sim.robot.limits())
+        .behaviour;
     let ctx = BehaviourContext::new(&grid, behaviour.clone())?;
 
     let mut targets: Vec<(Vec2, f64)> = args.via.iter().map(|&p| (p, VIA_PRECISION)).collect();
@@ -124,13 +123,13 @@ pub fn run(args: DriveArgs) -> anyhow::Result<()> {
     let keep: Vec<Vec2> = targets.iter().map(|t| t.0).collect();
     let mut robot = SimRobot::builder(&grid, &sim)
         .start(args.from)
-        .seed(args.seed)
+        .seed(args.seed.seed)
         .keep_clear(&keep)
         .build()
         .with_context(|| format!("cannot place the robot at {:?}", args.from))?;
 
-    fs::create_dir_all(&args.out)
-        .with_context(|| format!("cannot create {}", args.out.display()))?;
+    fs::create_dir_all(&args.output.out)
+        .with_context(|| format!("cannot create {}", args.output.out.display()))?;
     let file = fs::File::create(&outputs[0])
         .with_context(|| format!("cannot write {}", outputs[0].display()))?;
     let mut trace = TraceWriter::new(BufWriter::new(file));
@@ -239,7 +238,7 @@ pub fn run(args: DriveArgs) -> anyhow::Result<()> {
     super::common::write_file(&outputs[3], serde_json::to_string_pretty(&behaviour)?)?;
     let title = format!(
         "appeal drive: {verdict} after {total:.1} s (seed {})",
-        args.seed
+        args.seed.seed
     );
     let picture = Trajectory {
         path: &path,
@@ -258,7 +257,7 @@ pub fn run(args: DriveArgs) -> anyhow::Result<()> {
     picture
         .save(&grid, &outputs[1])
         .with_context(|| format!("cannot draw {}", outputs[1].display()))?;
-    println!("wrote {}", args.out.display());
+    println!("wrote {}", args.output.out.display());
     Ok(())
 }
 
@@ -320,24 +319,4 @@ impl Trajectory<'_> {
         )?;
         super::common::write_file(path, pic.png_bytes()?)
     }
-}
-
-fn numbers(s: &str, n: usize, what: &str) -> Result<Vec<f64>, String> {
-    let v: Result<Vec<f64>, _> = s.split(',').map(|p| p.trim().parse::<f64>()).collect();
-    match v {
-        Ok(v) if v.len() == n && v.iter().all(|x| x.is_finite()) => Ok(v),
-        _ => Err(format!(
-            "expected {what}: {n} comma-separated finite numbers, got `{s}`"
-        )),
-    }
-}
-
-fn parse_pose(s: &str) -> Result<Pose2, String> {
-    let v = numbers(s, 3, "X,Y,THETA (metres, radians)")?;
-    Ok(Pose2::new(v[0], v[1], v[2]))
-}
-
-fn parse_point(s: &str) -> Result<Vec2, String> {
-    let v = numbers(s, 2, "X,Y (metres)")?;
-    Ok(Vec2::new(v[0], v[1]))
 }

@@ -13,20 +13,23 @@ use anyhow::{Context, bail};
 use appeal_agent::{LearnedModel, ProjectionMode};
 use appeal_core::Pose2;
 use appeal_map::{OfficeParams, generate_office, load_goals, load_map, validate_goals_for_radius};
-use appeal_sim::{SimConfig, WorldFile};
 use appeal_web::ServeOptions;
+
+use super::common::{ScenarioArgs, SeedArg, load_agent, load_sim};
 
 /// Serve the simulated robot on a web page: give it navigation tasks and watch it plan.
 #[derive(Debug, clap::Args)]
+#[command(mut_arg("seed", |a| a
+    .help("Seed of the simulator's noise, boxes and people, and of RANDOM")
+    .default_value("0")))]
 pub struct ServeArgs {
-    /// The map (ROS map_server YAML). Default: the bundled generated office and its goals.
-    pub map: Option<PathBuf>,
-    /// Named goals offered on the page (goals YAML: `goals: [{name, x, y}, …]`).
-    #[arg(long, value_name = "GOALS.yaml")]
-    pub goals: Option<PathBuf>,
+    /// The map and its goals (offered on the page by name; optional with a MAP), the world, the
+    /// robot and the execution layer's configuration, as for `appeal run`.
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
     /// Where the robot starts, X,Y,THETA in the map frame (metres, radians). Default: the first
     /// goal, facing +x.
-    #[arg(long, value_name = "X,Y,THETA", value_parser = parse_pose)]
+    #[arg(long, value_name = "X,Y,THETA")]
     pub start: Option<Pose2>,
     /// A learned model of ApproachPoint durations (for the projecting policies).
     #[arg(long, value_name = "model.json")]
@@ -64,22 +67,14 @@ pub struct ServeArgs {
     /// Most tasks waiting in the queue; a task beyond it gets 409 (queue_full).
     #[arg(long, default_value_t = 100, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=10_000))]
     pub max_queue: u64,
-    /// Seed of the simulator's noise, boxes and people, and of RANDOM.
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
+    #[command(flatten)]
+    pub seed: SeedArg,
     /// Simulated seconds per wall-clock second at start (0.1 to 50).
     #[arg(long, default_value_t = 1.0)]
     pub speed: f64,
     /// Start with the simulation paused.
     #[arg(long)]
     pub paused: bool,
-    /// How the world differs from the map (WORLD.toml: boxes, people, noise). Replaces
-    /// --people and --boxes.
-    #[arg(long, value_name = "WORLD.toml")]
-    pub world: Option<PathBuf>,
-    /// A full simulator config (SIM.toml); defaults to the Pioneer II defaults.
-    #[arg(long, value_name = "SIM.toml")]
-    pub sim: Option<PathBuf>,
     /// People walking about (without --world).
     #[arg(long, default_value_t = 2)]
     pub people: usize,
@@ -114,11 +109,12 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
         allowed_origins: args.allow_origin.clone(),
     };
     access.check()?;
-    let (grid, goals, map_name) = match &args.map {
+    let sc = &args.scenario;
+    let (grid, goals, map_name) = match &sc.map {
         Some(path) => {
             let map =
                 load_map(path).with_context(|| format!("cannot load map {}", path.display()))?;
-            let goals = match &args.goals {
+            let goals = match &sc.goals {
                 Some(g) => {
                     load_goals(g).with_context(|| format!("cannot load goals {}", g.display()))?
                 }
@@ -130,24 +126,18 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
             (map.grid, goals, name)
         }
         None => {
-            if args.goals.is_some() {
+            if sc.goals.is_some() {
                 bail!("--goals needs a MAP: the bundled office comes with its own goals");
             }
-            let office = generate_office(&OfficeParams::default())
+            let office = generate_office(&OfficeParams::with_seed(sc.office_seed))
                 .context("cannot generate the bundled office")?;
             (office.grid, office.goals, "generated office".to_owned())
         }
     };
-    let mut sim = match &args.sim {
-        Some(p) => SimConfig::load(p)?,
-        None => SimConfig::default(),
-    };
-    match &args.world {
-        Some(w) => WorldFile::load(w)?.apply_to(&mut sim),
-        None => {
-            sim.world.people.count = args.people;
-            sim.world.boxes.count = args.boxes;
-        }
+    let mut sim = load_sim(sc.sim.as_deref(), sc.world.as_deref())?;
+    if sc.world.is_none() {
+        sim.world.people.count = args.people;
+        sim.world.boxes.count = args.boxes;
     }
     if !goals.is_empty() {
         validate_goals_for_radius(&grid, sim.robot.radius, &goals)
@@ -161,7 +151,8 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
     let mut options = ServeOptions::new(grid, goals, start);
     options.map_name = map_name;
     options.sim = sim;
-    options.seed = args.seed;
+    options.agent = load_agent(sc.config.as_deref())?;
+    options.seed = args.seed.seed;
     options.policy = args.policy;
     if let Some(path) = &args.model {
         let model = LearnedModel::load(path)
@@ -184,21 +175,4 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
         println!("appeal serve: open http://{addr}/{query}  (Ctrl-C stops)");
     })?;
     Ok(())
-}
-
-fn parse_pose(s: &str) -> Result<Pose2, String> {
-    let v: Vec<f64> = s
-        .split(',')
-        .map(|p| {
-            p.trim()
-                .parse::<f64>()
-                .map_err(|_| format!("`{s}` is not X,Y,THETA (metres, radians)"))
-        })
-        .collect::<Result<_, _>>()?;
-    if v.len() != 3 || v.iter().any(|x| !x.is_finite()) {
-        return Err(format!(
-            "`{s}` is not X,Y,THETA: three finite numbers (metres, radians)"
-        ));
-    }
-    Ok(Pose2::new(v[0], v[1], v[2]))
 }

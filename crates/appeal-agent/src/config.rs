@@ -1,6 +1,8 @@
 //! The execution layer's configuration: one typed, documented file section per concern.
 
+use crate::coded::CodedRules;
 use crate::localizer::LocalizationConfig;
+use crate::projection::ProjectionConfig;
 use crate::world_model::WorldModelConfig;
 use appeal_behaviour::BehaviourConfig;
 use appeal_map::SegmentationParams;
@@ -51,6 +53,10 @@ pub struct AgentConfig {
     pub localization: LocalizationConfig,
     /// The world model beside the static map: unexpected obstacles from the laser, replanning.
     pub world_model: WorldModelConfig,
+    /// The thresholds of CODED's hand-written rules.
+    pub coded: CodedRules,
+    /// How PROJ(k) searches. Its `horizon` is not set here but by the policy's name (`proj:K`).
+    pub projection: ProjectionConfig,
 }
 
 impl Default for AgentConfig {
@@ -69,6 +75,8 @@ impl Default for AgentConfig {
             behaviour: BehaviourConfig::default(),
             localization: LocalizationConfig::default(),
             world_model: WorldModelConfig::default(),
+            coded: CodedRules::default(),
+            projection: ProjectionConfig::default(),
         }
     }
 }
@@ -82,13 +90,15 @@ pub enum ConfigError {
         message: String,
     },
     #[error("agent config field `costmap`: {0}")]
-    CostMap(String),
+    CostMap(#[source] appeal_mdp::ConfigError),
     #[error("agent config field `segmentation`: {0}")]
-    Segmentation(String),
+    Segmentation(#[source] appeal_map::SegmentationParamsError),
     #[error("agent config field `behaviour`: {0}")]
-    Behaviour(String),
+    Behaviour(#[source] appeal_behaviour::ConfigError),
     #[error("agent config field `localization`: {0}")]
-    Localization(String),
+    Localization(#[source] appeal_localization::LocalizationError),
+    #[error("agent config field `world_model.update`: {0}")]
+    MapUpdate(#[source] appeal_localization::ParamsError),
 }
 
 fn field(field: &'static str, message: impl Into<String>) -> ConfigError {
@@ -99,6 +109,14 @@ fn field(field: &'static str, message: impl Into<String>) -> ConfigError {
 }
 
 impl AgentConfig {
+    /// The config fitted to a robot: the behaviour layer never commands more than the robot can
+    /// do. Every setup (the lab's scenarios, `drive`, the web) goes through this before building
+    /// the [`World`](crate::World), whatever the [`Robot`](appeal_core::Robot) is.
+    pub fn for_robot(mut self, limits: appeal_core::RobotLimits) -> Self {
+        self.behaviour.dwa = self.behaviour.dwa.for_robot(limits);
+        self
+    }
+
     /// The clearance (m, between cell centres, as the cost map measures it) the MDP planner
     /// requires of every cell of a path on a map of `resolution`: the cost map's radius, but never
     /// less than the least distance the dynamic window keeps from an obstacle
@@ -154,15 +172,11 @@ impl AgentConfig {
                 ),
             ));
         }
-        self.costmap
-            .validate()
-            .map_err(|e| ConfigError::CostMap(e.to_string()))?;
+        self.costmap.validate().map_err(ConfigError::CostMap)?;
         self.segmentation
             .validate()
-            .map_err(|e| ConfigError::Segmentation(e.to_string()))?;
-        self.behaviour
-            .validate()
-            .map_err(|e| ConfigError::Behaviour(e.to_string()))?;
+            .map_err(ConfigError::Segmentation)?;
+        self.behaviour.validate().map_err(ConfigError::Behaviour)?;
         positive("world_model.period", self.world_model.period)?;
         positive(
             "world_model.max_position_std",
@@ -172,10 +186,34 @@ impl AgentConfig {
         self.world_model
             .update
             .validate()
-            .map_err(|e| ConfigError::Localization(format!("world_model.update: {e}")))?;
+            .map_err(ConfigError::MapUpdate)?;
         if let LocalizationConfig::MonteCarlo(p) = &self.localization {
             p.validate()
-                .map_err(|e| ConfigError::Localization(e.to_string()))?;
+                .map_err(|e| ConfigError::Localization(e.into()))?;
+        }
+        let c = &self.coded;
+        for (name, v) in [
+            ("coded.near", c.near),
+            ("coded.mid", c.mid),
+            ("coded.far", c.far),
+            ("coded.sharp_turn", c.sharp_turn),
+            ("coded.gentle_turn", c.gentle_turn),
+            ("coded.straight_far", c.straight_far),
+            ("coded.straight_mid", c.straight_mid),
+        ] {
+            positive(name, v)?;
+        }
+        let p = &self.projection;
+        if p.horizon.is_some() {
+            return Err(field(
+                "projection.horizon",
+                "is set by the policy's name (--policy proj:K), not in the config",
+            ));
+        }
+        positive("projection.position_tolerance", p.position_tolerance)?;
+        positive("projection.heading_tolerance", p.heading_tolerance)?;
+        if p.max_nodes == 0 {
+            return Err(field("projection.max_nodes", "must be at least 1"));
         }
         Ok(())
     }
@@ -221,5 +259,21 @@ mod tests {
             ..AgentConfig::default()
         };
         assert!(c.validate().is_err());
+    }
+
+    #[test]
+    fn coded_and_projection_settings_are_read_and_checked() {
+        let c: AgentConfig =
+            serde_json::from_str(r#"{"coded": {"near": 1.0}, "projection": {"max_nodes": 500}}"#)
+                .unwrap();
+        assert_eq!(c.coded.near, 1.0);
+        assert_eq!(c.coded.far, CodedRules::default().far);
+        assert_eq!(c.projection.max_nodes, 500);
+        c.validate().unwrap();
+        let c: AgentConfig = serde_json::from_str(r#"{"projection": {"horizon": 2}}"#).unwrap();
+        let e = c.validate().unwrap_err().to_string();
+        assert!(e.contains("projection.horizon"), "{e}");
+        let c: AgentConfig = serde_json::from_str(r#"{"coded": {"mid": -1.0}}"#).unwrap();
+        assert!(c.validate().unwrap_err().to_string().contains("coded.mid"));
     }
 }
