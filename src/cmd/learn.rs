@@ -239,7 +239,14 @@ pub fn run(args: LearnArgs) -> anyhow::Result<()> {
         Some((tr, te)) if !te.is_empty() => Some(params.fit(tr)?.evaluate(te, &test_name)?),
         _ => None,
     };
-    tree.save(&args.output, args.force)?;
+    // Written whole or not at all (temporary file + rename), like every output of appeal.
+    if args.output.exists() && !args.force {
+        return Err(appeal_learn::LearnError::AlreadyExists {
+            file: args.output.display().to_string(),
+        }
+        .into());
+    }
+    super::common::write_file(&args.output, tree.to_json())?;
 
     let rules = tree.rules();
     let pre: Vec<usize> = rules.rules.iter().map(|r| r.n_preconditions()).collect();
