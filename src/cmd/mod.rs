@@ -7,6 +7,7 @@ mod common;
 mod drive;
 mod experiment;
 mod learn;
+mod log;
 mod map;
 mod map_build;
 mod map_generate;
@@ -15,6 +16,8 @@ mod map_variant;
 mod model;
 mod plan;
 mod policy;
+mod record;
+mod replay;
 mod run;
 mod serve;
 mod stress;
@@ -62,6 +65,10 @@ pub enum Command {
     /// Measure reliability: many random navigation tasks on generated offices with boxes and
     /// people; failures by reason, each with a command that reproduces it.
     Stress(stress::StressArgs),
+    /// Look at an MCAP recording: channels, counts, duration, tasks and outcomes (`log info`).
+    Log(log::LogArgs),
+    /// Re-simulate a recording from its seed and world and check that the decisions agree.
+    Replay(replay::ReplayArgs),
 }
 
 pub fn run(cli: Cli) -> anyhow::Result<()> {
@@ -77,5 +84,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Plan(args) => plan::run(args),
         Command::Serve(args) => serve::run(args),
         Command::Stress(args) => stress::run(args),
+        Command::Log(args) => log::run(args),
+        Command::Replay(args) => replay::run(args),
     }
 }

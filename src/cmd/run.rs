@@ -4,7 +4,7 @@ use super::common::{ScenarioArgs, parse_sequence, prepare_out_dir, write_file};
 use anyhow::Context;
 use appeal_agent::{PolicySpec, PolicyStats, ProjectionMode, TaskReport};
 use appeal_lab::pictures::save_mission_picture;
-use appeal_lab::{MissionOptions, run_mission};
+use appeal_lab::{MissionOptions, run_mission_observed};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 use std::io::Write;
@@ -46,6 +46,8 @@ pub struct RunArgs {
         default_value = "out/run"
     )]
     pub out: PathBuf,
+    #[command(flatten)]
+    pub record: super::record::RecordArgs,
     /// Overwrite existing output files.
     #[arg(long)]
     pub force: bool,
@@ -120,6 +122,22 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         mode,
     )?;
 
+    let mut recorder = match &args.record.record {
+        Some(path) => Some(super::record::start(
+            path,
+            &args.record,
+            args.force,
+            &super::record::MissionSpec {
+                scenario: &scenario,
+                sequence: &sequence,
+                policy: args.policy.to_string(),
+                model: args.model.as_deref().filter(|_| args.policy.needs_model()),
+                seed: args.seed,
+                asynchronous: args.asynchronous,
+            },
+        )?),
+        None => None,
+    };
     let bar = ProgressBar::new((sequence.len() - 1) as u64);
     bar.set_style(
         ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} tasks  {msg}")
@@ -127,7 +145,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
             .progress_chars("=> "),
     );
     bar.set_prefix(args.policy.to_string());
-    let result = run_mission(
+    let result = run_mission_observed(
         &scenario,
         &sequence,
         policy,
@@ -143,8 +161,14 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
             ));
             bar.inc(1);
         },
+        |robot, step| {
+            if let Some(r) = &mut recorder {
+                r.step(Some(robot.true_pose()), step);
+            }
+        },
     )?;
     bar.finish_and_clear();
+    super::record::finish(recorder)?;
 
     let summary = Summary {
         policy: result.policy.clone(),

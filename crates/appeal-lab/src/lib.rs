@@ -17,5 +17,7 @@ pub mod scenario;
 pub mod stats;
 pub mod stress;
 
-pub use mission::{MissionOptions, MissionResult, TrajectoryPoint, run_mission};
+pub use mission::{
+    MissionOptions, MissionResult, TrajectoryPoint, run_mission, run_mission_observed,
+};
 pub use scenario::{Scenario, ScenarioError};

@@ -8,7 +8,8 @@
 use crate::scenario::{Scenario, ScenarioError};
 use appeal_agent::domain::ExpansionRecord;
 use appeal_agent::{
-    ApproachRecord, ExecEvent, ExpansionPolicy, Flow, NavigationTask, RunEnd, TaskReport, run,
+    ApproachRecord, ExecEvent, ExpansionPolicy, Flow, NavigationTask, RunEnd, StepView, TaskReport,
+    run,
 };
 use appeal_core::{Pose2, RobotEvent};
 use std::time::Duration;
@@ -121,7 +122,28 @@ pub fn run_mission(
     policy: Box<dyn ExpansionPolicy>,
     seed: u64,
     options: &MissionOptions,
+    on_task: impl FnMut(&TaskReport),
+) -> Result<MissionResult, MissionError> {
+    run_mission_observed(
+        scenario,
+        sequence,
+        policy,
+        seed,
+        options,
+        on_task,
+        |_, _| {},
+    )
+}
+
+/// [`run_mission`] with an observer of every control step (a recorder); it only looks.
+pub fn run_mission_observed(
+    scenario: &Scenario,
+    sequence: &[usize],
+    policy: Box<dyn ExpansionPolicy>,
+    seed: u64,
+    options: &MissionOptions,
     mut on_task: impl FnMut(&TaskReport),
+    mut observer: impl FnMut(&appeal_sim::SimRobot, &StepView<'_>),
 ) -> Result<MissionResult, MissionError> {
     if sequence.len() < 2 {
         return Err(MissionError::TooShort);
@@ -152,6 +174,7 @@ pub fn run_mission(
     let mut expansion = None;
     let mut last_t = 0.0;
     let end = run(&mut robot, &mut exec, options.limit, |r, step| {
+        observer(r, step);
         let obs = step.observation;
         last_t = obs.stamp.as_secs_f64();
         result.collisions += obs

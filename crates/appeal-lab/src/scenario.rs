@@ -118,7 +118,8 @@ impl Scenario {
         )
     }
 
-    fn assemble(
+    /// A scenario from its parts (replay rebuilds a recorded one this way); checks the goals.
+    pub fn assemble(
         source: Source,
         grid: OccupancyGrid,
         goals: Vec<Goal>,
