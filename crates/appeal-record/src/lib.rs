@@ -4,7 +4,8 @@
 //! (rosbag2's default storage) with profile `ros2`: the robot's streams as ROS 2 messages
 //! (schema encoding `ros2msg`, message encoding `cdr`, encoded by `appeal-ros`, the one CDR path of
 //! the project), and the execution layer's own records (ApproachPoints, decisions, plan trees,
-//! task reports) on JSON channels. It is chunked, zstd-compressed and has a summary section and
+//! task reports) on JSON channels (schemaless: rosbags rejects files with `jsonschema` schemas; the
+//! record type is in the channel metadata, `appeal_type`). It is chunked, zstd-compressed and has a summary section and
 //! message indexes, so tools can seek.
 //!
 //! A recording also carries what is needed to run it again ([`RecordedRun`]: map, goals,

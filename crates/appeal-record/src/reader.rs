@@ -96,7 +96,8 @@ impl Recording {
         let mut tasks = Vec::new();
         let mut decisions = Vec::new();
         let (mut start, mut end, mut messages) = (u64::MAX, 0, 0);
-        for m in mcap::MessageStream::new(&bytes).map_err(mc)? {
+        let checked = mcap::read::Options::ValidateChunkCrcs.into();
+        for m in mcap::MessageStream::new_with_options(&bytes, checked).map_err(mc)? {
             let m = m.map_err(mc)?;
             messages += 1;
             *counts.entry(m.channel.id).or_default() += 1;
@@ -124,11 +125,14 @@ impl Recording {
             .into_iter()
             .map(|c| ChannelInfo {
                 topic: c.topic.clone(),
-                schema: c.schema.as_ref().map_or(String::new(), |s| s.name.clone()),
+                schema: c.schema.as_ref().map_or_else(
+                    || c.metadata.get("appeal_type").cloned().unwrap_or_default(),
+                    |s| s.name.clone(),
+                ),
                 schema_encoding: c
                     .schema
                     .as_ref()
-                    .map_or(String::new(), |s| s.encoding.clone()),
+                    .map_or("none".to_owned(), |s| s.encoding.clone()),
                 message_encoding: c.message_encoding.clone(),
                 messages: counts.get(&c.id).copied().unwrap_or(0),
             })

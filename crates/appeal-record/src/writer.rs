@@ -76,16 +76,6 @@ deadline:\n    sec: 2147483647\n    nsec: 4294967295\n  lifespan:\n    sec: 2147
 nsec: 4294967295\n  liveliness: 1\n  liveliness_lease_duration:\n    sec: 2147483647\n    \
 nsec: 4294967295\n  avoid_ros_namespace_conventions: false\n";
 
-fn json_schema(title: &str, description: &str) -> Vec<u8> {
-    serde_json::to_vec(&serde_json::json!({
-        "$schema": "https://json-schema.org/draft/2020-12/schema",
-        "title": title,
-        "description": description,
-        "type": "object",
-    }))
-    .expect("a literal serializes")
-}
-
 #[derive(Serialize)]
 #[serde(tag = "event", rename_all = "snake_case")]
 enum TaskEvent<'a> {
@@ -458,9 +448,14 @@ impl Channels {
             MarkerArray::definition(),
             &none,
         )?;
+        // Schemaless JSON (schema id 0, which the MCAP spec allows for `json`): rosbags 0.11.9
+        // refuses a whole file whose schemas include a `jsonschema` one. The type is in metadata.
         let mut json = |topic: &str, title: &str, description: &str| {
-            let schema = w.add_schema(title, "jsonschema", &json_schema(title, description))?;
-            w.add_channel(schema, topic, "json", &none)
+            let meta = BTreeMap::from([
+                ("appeal_type".to_owned(), title.to_owned()),
+                ("description".to_owned(), description.to_owned()),
+            ]);
+            w.add_channel(0, topic, "json", &meta)
         };
         Ok(Channels {
             scan,
