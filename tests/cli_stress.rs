@@ -113,6 +113,14 @@ fn a_failed_task_comes_with_its_command_and_picture() {
             .join(f["picture"].as_str().unwrap());
         let img = image::open(&picture).expect("a PNG");
         assert!(img.width() > 100 && img.height() > 100);
+        // Failures are recorded by default: the reproducer's run as MCAP.
+        let rec = out_dir.join("failures").join(format!(
+            "office{}-episode{}-task{}.mcap",
+            f["office_seed"], f["episode"], f["index"]
+        ));
+        let info = appeal(&["log", "info", rec.to_str().unwrap()]);
+        assert!(info.status.success(), "{}", text(&info));
+        assert!(text(&info).contains("/scan"), "{}", text(&info));
     }
     let listing = std::fs::read_to_string(out_dir.join("failures.txt")).unwrap();
     assert!(listing.contains("picture: failures/episode"), "{listing}");

@@ -38,6 +38,12 @@ pub struct ExperimentArgs {
     /// Output directory.
     #[arg(short = 'o', long = "out", value_name = "OUT")]
     pub out: PathBuf,
+    /// Record every evaluation tour as MCAP, one file per tour, in OUT/recordings/.
+    #[arg(long)]
+    pub record: bool,
+    /// Record only the evaluation tours with a failed task.
+    #[arg(long, conflicts_with = "record")]
+    pub record_failures: bool,
     /// Overwrite an earlier experiment's files in OUT.
     #[arg(long)]
     pub force: bool,
@@ -105,6 +111,7 @@ fn execute(
     overrides: Overrides,
     jobs: Option<usize>,
     out: &Path,
+    record: Option<(bool, bool)>,
 ) -> anyhow::Result<()> {
     let started = Instant::now();
     let pool = rayon::ThreadPoolBuilder::new()
@@ -120,6 +127,12 @@ fn execute(
     }
     write_report(&result, out)?;
     print_summary(&result);
+    if let Some((failures_only, force)) = record {
+        let dir = out.join("recordings");
+        let n =
+            pool.install(|| super::record::record_experiment(&result, &dir, failures_only, force))?;
+        println!("recorded {n} tours in {}", dir.display());
+    }
     println!(
         "report: {} (and report.html, times.csv, {}summary.json); {:.1} s",
         out.join("report.md").display(),
@@ -236,6 +249,7 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
         },
         args.jobs,
         &args.out,
+        (args.record || args.record_failures).then_some((args.record_failures, args.force)),
     )
 }
 
@@ -264,5 +278,6 @@ pub fn demo(args: DemoArgs) -> anyhow::Result<()> {
         },
         args.jobs,
         &args.out,
+        None,
     )
 }

@@ -1,9 +1,13 @@
 //! `--record FILE`: the glue between a command and `appeal-record`.
 
-use anyhow::Context;
-use appeal_lab::Scenario;
+use anyhow::{Context, bail};
+use appeal_agent::{CostModel, LearnedModel, ProjectionMode};
+use appeal_lab::collect::derive_seed;
+use appeal_lab::experiment::ExperimentResult;
+use appeal_lab::{MissionOptions, Scenario, run_mission_observed};
 use appeal_record::{RecordOptions, RecordedRun, Recorder, RunSpec};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 /// The flags of a recording command.
 #[derive(Debug, Clone, clap::Args)]
@@ -22,8 +26,10 @@ pub struct MissionSpec<'a> {
     pub scenario: &'a Scenario,
     pub sequence: &'a [usize],
     pub policy: String,
-    pub model: Option<&'a Path>,
+    /// The cost model file's text.
+    pub model: Option<String>,
     pub seed: u64,
+    pub policy_seed: u64,
     pub asynchronous: bool,
 }
 
@@ -37,14 +43,11 @@ pub fn start(
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     }
-    let model = m
-        .model
-        .map(|p| std::fs::read_to_string(p).with_context(|| format!("cannot read {}", p.display())))
-        .transpose()?;
     let run = RecordedRun {
         run: RunSpec {
             command: std::env::args().collect(),
             seed: m.seed,
+            policy_seed: m.policy_seed,
             policy: m.policy.clone(),
             sequence: m.sequence.to_vec(),
             asynchronous: m.asynchronous,
@@ -53,7 +56,7 @@ pub fn start(
         goals: m.scenario.goals.clone(),
         sim: m.scenario.sim.clone(),
         agent: m.scenario.world.config().clone(),
-        model,
+        model: m.model.clone(),
     };
     let options = RecordOptions {
         scan_every: args.record_scan_every,
@@ -66,6 +69,146 @@ pub fn start(
 pub fn finish(recorder: Option<Recorder>) -> anyhow::Result<()> {
     if let Some(r) = recorder {
         let path = r.finish()?;
+        println!("recorded {}", path.display());
+    }
+    Ok(())
+}
+
+/// A model file's text, for the recording.
+pub fn read_model(path: Option<&Path>) -> anyhow::Result<Option<String>> {
+    path.map(|p| std::fs::read_to_string(p).with_context(|| format!("cannot read {}", p.display())))
+        .transpose()
+}
+
+/// Records evaluation tours of a finished experiment (all, or those with a failed task) into
+/// `dir`, one MCAP per tour. Each tour is driven again from its seed with a recorder: runs are
+/// deterministic, and the re-run is checked to report exactly what the experiment's run did.
+pub fn record_experiment(
+    result: &ExperimentResult,
+    dir: &Path,
+    failures_only: bool,
+    force: bool,
+) -> anyhow::Result<usize> {
+    use rayon::prelude::*;
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let model = result.model.tree.to_json();
+    let cost: Arc<dyn CostModel> = Arc::new(LearnedModel::from_tree(
+        result.model.tree.clone(),
+        &result.model.origin,
+    )?);
+    let mut closed = result.tour.clone();
+    closed.push(result.tour[0]);
+    let chosen: Vec<_> = result
+        .runs
+        .iter()
+        .filter(|r| !failures_only || r.result.failures() > 0)
+        .collect();
+    let done: Vec<anyhow::Result<()>> = chosen
+        .par_iter()
+        .map(|run| {
+            let name = run.method.to_string().to_lowercase().replace(':', "-");
+            let path = dir.join(format!("{name}-run{}.mcap", run.run));
+            let policy_seed = derive_seed(run.seed, 7);
+            let spec = MissionSpec {
+                scenario: &result.scenario,
+                sequence: &closed,
+                policy: run.method.to_string(),
+                model: run.method.needs_model().then(|| model.clone()),
+                seed: run.seed,
+                policy_seed,
+                asynchronous: false,
+            };
+            let args = RecordArgs {
+                record: Some(path.clone()),
+                record_scan_every: 1,
+            };
+            let mut recorder = start(&path, &args, force, &spec)?;
+            let policy = run.method.build(
+                &result.scenario.world,
+                policy_seed,
+                Some(Arc::clone(&cost)),
+                ProjectionMode::Synchronous,
+            )?;
+            let again = run_mission_observed(
+                &result.scenario,
+                &closed,
+                policy,
+                run.seed,
+                &MissionOptions::reports_only(),
+                |_| {},
+                |robot, step| recorder.step(Some(robot.true_pose()), step),
+            )?;
+            recorder.finish()?;
+            if again.reports != run.result.reports {
+                bail!(
+                    "{}: driving {} run {} again did not reproduce the experiment's run",
+                    path.display(),
+                    run.method,
+                    run.run
+                );
+            }
+            Ok(())
+        })
+        .collect();
+    done.into_iter().collect::<anyhow::Result<Vec<()>>>()?;
+    Ok(chosen.len())
+}
+
+/// Records the reproducer (`appeal run` with the failing task's goals, seed and policy) of each
+/// failure of a stress run, as `dir/office<S>-episode<E>-task<I>.mcap`.
+pub fn record_failures(
+    report: &appeal_lab::stress::StressReport,
+    args: &super::stress::StressArgs,
+    dir: &Path,
+    office: impl Fn(u64) -> anyhow::Result<Scenario>,
+    model: &Option<Arc<dyn CostModel>>,
+) -> anyhow::Result<()> {
+    let model_text = read_model(args.model.as_deref().filter(|_| args.policy.needs_model()))?;
+    let mut own_map = None;
+    for f in &report.failures {
+        let scenario = match &args.scenario.map {
+            Some(_) => own_map.get_or_insert(args.scenario.load()?),
+            None => own_map.insert(office(f.office_seed)?),
+        };
+        let sequence = f
+            .sequence
+            .iter()
+            .map(|g| scenario.goal_index(g))
+            .collect::<Result<Vec<_>, _>>()?;
+        let path = dir.join(format!(
+            "office{}-episode{}-task{}.mcap",
+            f.office_seed, f.episode, f.index
+        ));
+        let spec = MissionSpec {
+            scenario,
+            sequence: &sequence,
+            policy: args.policy.to_string(),
+            model: model_text.clone(),
+            seed: f.seed,
+            policy_seed: f.seed,
+            asynchronous: false,
+        };
+        let rec = RecordArgs {
+            record: Some(path.clone()),
+            record_scan_every: 1,
+        };
+        let mut recorder = start(&path, &rec, args.force, &spec)?;
+        let policy = args.policy.build(
+            &scenario.world,
+            f.seed,
+            model.clone(),
+            ProjectionMode::Synchronous,
+        )?;
+        run_mission_observed(
+            scenario,
+            &sequence,
+            policy,
+            f.seed,
+            &MissionOptions::reports_only(),
+            |_| {},
+            |robot, step| recorder.step(Some(robot.true_pose()), step),
+        )?;
+        recorder.finish()?;
         println!("recorded {}", path.display());
     }
     Ok(())

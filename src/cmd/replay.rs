@@ -83,7 +83,7 @@ pub fn run(args: ReplayArgs) -> anyhow::Result<()> {
     } else {
         ProjectionMode::Synchronous
     };
-    let policy = spec.build(&scenario.world, seed, model, mode)?;
+    let policy = spec.build(&scenario.world, recorded.run.policy_seed, model, mode)?;
     let options = MissionOptions {
         expansions: false,
         ..MissionOptions::reports_only()

@@ -131,8 +131,11 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
                 scenario: &scenario,
                 sequence: &sequence,
                 policy: args.policy.to_string(),
-                model: args.model.as_deref().filter(|_| args.policy.needs_model()),
+                model: super::record::read_model(
+                    args.model.as_deref().filter(|_| args.policy.needs_model()),
+                )?,
                 seed: args.seed,
+                policy_seed: args.seed,
                 asynchronous: args.asynchronous,
             },
         )?),

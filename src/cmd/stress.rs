@@ -56,6 +56,10 @@ pub struct StressArgs {
         default_value = "out/stress"
     )]
     pub out: PathBuf,
+    /// Do not record failures (by default each failing task's reproducer is recorded as
+    /// OUT/failures/*.mcap).
+    #[arg(long)]
+    pub no_record: bool,
     /// Overwrite existing output files.
     #[arg(long)]
     pub force: bool,
@@ -182,6 +186,10 @@ pub fn run(mut args: StressArgs) -> anyhow::Result<()> {
     }
     for c in &mut report.collision_episodes {
         c.reproduce = Some(args.reproduce(c.office_seed, c.seed, &c.sequence));
+    }
+    if !args.no_record {
+        let office = |seed| Ok(Scenario::generated(seed, sim.clone(), agent.clone())?);
+        super::record::record_failures(&report, &args, &args.out.join("failures"), office, &model)?;
     }
     write_file(
         &args.out.join("stress.json"),

@@ -21,7 +21,10 @@ pub(crate) const RUN_VERSION: u32 = 1;
 pub struct RunSpec {
     /// The command line, for people (replay uses the fields below).
     pub command: Vec<String>,
+    /// Seed of the simulator and the localizer.
     pub seed: u64,
+    /// Seed the expansion policy was built with (RANDOM; usually `seed`).
+    pub policy_seed: u64,
     /// The expansion policy, as `--policy` takes it.
     pub policy: String,
     /// Goal indices visited, the robot starting at the first.

@@ -119,6 +119,7 @@ impl Recorder {
         let mut writer = mcap::WriteOptions::new()
             .profile("ros2")
             .compression(Some(mcap::Compression::Zstd))
+            .compression_level(1)
             .compression_threads(0)
             .create(BufWriter::new(file))
             .map_err(mc)?;

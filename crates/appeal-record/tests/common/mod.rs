@@ -38,6 +38,7 @@ pub fn mission(
             run: RunSpec {
                 command: vec!["test".into()],
                 seed: SEED,
+                policy_seed: SEED,
                 policy: spec.to_string(),
                 sequence: SEQUENCE.to_vec(),
                 asynchronous: false,
