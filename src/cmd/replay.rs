@@ -63,7 +63,7 @@ pub fn run(args: ReplayArgs) -> anyhow::Result<()> {
             recorded.run.policy
         )
     })?;
-    let spec = args.policy.clone().unwrap_or(recorded_spec);
+    let spec = args.policy.unwrap_or(recorded_spec);
     let model = match (&recorded.model, spec.needs_model()) {
         (Some(text), true) => {
             let source = format!("{} (recorded model)", args.file.display());
