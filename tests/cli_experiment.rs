@@ -92,3 +92,38 @@ fn failed_tasks_come_first_and_withhold_the_comparison() {
         "{summary}"
     );
 }
+
+#[test]
+fn record_writes_one_mcap_per_tour_and_a_proj_tour_replays_to_its_decisions() {
+    let (o, _file, out, _dir) = experiment(TINY, &["--runs", "1", "--record"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let dir = out.join("recordings");
+    let mut names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["default-run0.mcap", "proj-run0.mcap"]);
+    let proj = dir.join("proj-run0.mcap");
+    let replay = out.join("replay");
+    let r = appeal(&[
+        "replay",
+        proj.to_str().unwrap(),
+        "-o",
+        replay.to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&r.stdout);
+    assert!(
+        r.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+    assert!(
+        stdout.contains("with PROJ") && stdout.contains("agree"),
+        "{stdout}"
+    );
+    let report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(replay.join("replay.json")).unwrap()).unwrap();
+    assert_eq!(report["agree"], true);
+    assert!(report["recorded_decisions"].as_u64().unwrap() > 0);
+}
