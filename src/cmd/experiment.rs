@@ -58,6 +58,12 @@ pub struct ExperimentArgs {
     /// uninterrupted run writes. Refused when the experiment, seed, options or version differ.
     #[arg(long, conflicts_with = "force")]
     pub resume: bool,
+    /// Record every evaluation tour as MCAP, one file per tour, in OUT/recordings/.
+    #[arg(long)]
+    pub record: bool,
+    /// Record only the evaluation tours with a failed task.
+    #[arg(long, conflicts_with = "record")]
+    pub record_failures: bool,
     /// Drive only the K-th of N deterministic slices of the evaluation runs (K from 1; e.g. a
     /// Slurm array task's index). Every shard collects and learns the same way; `appeal
     /// experiment merge` makes the report from the N outputs.
@@ -81,6 +87,12 @@ pub struct MergeArgs {
     /// Output directory of the report.
     #[arg(short = 'o', long = "out", value_name = "OUT")]
     pub out: PathBuf,
+    /// Record every evaluation tour as MCAP, one file per tour, in OUT/recordings/.
+    #[arg(long)]
+    pub record: bool,
+    /// Record only the evaluation tours with a failed task.
+    #[arg(long, conflicts_with = "record")]
+    pub record_failures: bool,
     /// Overwrite an earlier experiment's files in OUT.
     #[arg(long)]
     pub force: bool,
@@ -160,6 +172,7 @@ fn execute(
     jobs: Option<usize>,
     out: &Path,
     units: Units,
+    record: Option<(bool, bool)>,
 ) -> anyhow::Result<()> {
     let started = Instant::now();
     let pool = rayon::ThreadPoolBuilder::new()
@@ -192,6 +205,12 @@ fn execute(
             .with_context(|| format!("cannot remove {}", dir.display()))?;
     }
     print_summary(&result);
+    if let Some((failures_only, force)) = record {
+        let dir = out.join("recordings");
+        let n =
+            pool.install(|| super::record::record_experiment(&result, &dir, failures_only, force))?;
+        println!("recorded {n} tours in {}", dir.display());
+    }
     println!(
         "report: {} (and report.html, times.csv, {}summary.json); {:.1} s",
         out.join("report.md").display(),
@@ -347,6 +366,7 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
             checkpoints: args.shard.is_none().then_some(checkpoints),
             shard: args.shard,
         },
+        (args.record || args.record_failures).then_some((args.record_failures, args.force)),
     )
 }
 
@@ -375,6 +395,7 @@ fn merge(args: MergeArgs) -> anyhow::Result<()> {
             checkpoints: None,
             shard: None,
         },
+        (args.record || args.record_failures).then_some((args.record_failures, args.force)),
     )
 }
 
@@ -408,5 +429,6 @@ pub fn demo(args: DemoArgs) -> anyhow::Result<()> {
             checkpoints: None,
             shard: None,
         },
+        None,
     )
 }

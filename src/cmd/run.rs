@@ -5,7 +5,7 @@ use super::common::{
 };
 use appeal_agent::{PolicySpec, PolicyStats, ProjectionMode, TaskReport};
 use appeal_lab::pictures::save_mission_picture;
-use appeal_lab::{MissionOptions, run_mission};
+use appeal_lab::{MissionOptions, run_mission_observed};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 use std::io::Write;
@@ -42,6 +42,8 @@ pub struct RunArgs {
     pub seed: SeedArg,
     #[command(flatten)]
     pub output: OutputArgs,
+    #[command(flatten)]
+    pub record: super::record::RecordArgs,
 }
 
 const FILES: [&str; 5] = [
@@ -113,6 +115,25 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         mode,
     )?;
 
+    let mut recorder = match &args.record.record {
+        Some(path) => Some(super::record::start(
+            path,
+            &args.record,
+            args.output.force,
+            &super::record::MissionSpec {
+                scenario: &scenario,
+                sequence: &sequence,
+                policy: args.policy.to_string(),
+                model: super::record::read_model(
+                    args.model.as_deref().filter(|_| args.policy.needs_model()),
+                )?,
+                seed: args.seed.seed,
+                policy_seed: args.seed.seed,
+                asynchronous: args.asynchronous,
+            },
+        )?),
+        None => None,
+    };
     let bar = ProgressBar::new((sequence.len() - 1) as u64);
     bar.set_style(
         ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} tasks  {msg}")
@@ -120,7 +141,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
             .progress_chars("=> "),
     );
     bar.set_prefix(args.policy.to_string());
-    let result = run_mission(
+    let result = run_mission_observed(
         &scenario,
         &sequence,
         policy,
@@ -136,8 +157,14 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
             ));
             bar.inc(1);
         },
+        |robot, step| {
+            if let Some(r) = &mut recorder {
+                r.step(Some(robot.true_pose()), step);
+            }
+        },
     )?;
     bar.finish_and_clear();
+    super::record::finish(recorder)?;
 
     let summary = Summary {
         policy: result.policy.clone(),

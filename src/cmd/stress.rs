@@ -53,6 +53,10 @@ pub struct StressArgs {
     pub jobs: JobsArg,
     #[command(flatten)]
     pub output: OutputArgs,
+    /// Do not record failures (by default each failing task's reproducer is recorded as
+    /// OUT/failures/*.mcap).
+    #[arg(long)]
+    pub no_record: bool,
 }
 
 const FILES: [&str; 3] = ["stress.json", "failures.txt", "failures"];
@@ -173,6 +177,16 @@ pub fn run(mut args: StressArgs) -> anyhow::Result<()> {
     }
     for c in &mut report.collision_episodes {
         c.reproduce = Some(args.reproduce(c.office_seed, c.seed, &c.sequence));
+    }
+    if !args.no_record {
+        let office = |seed| Ok(Scenario::generated(seed, sim.clone(), agent.clone())?);
+        super::record::record_failures(
+            &report,
+            &args,
+            &args.output.out.join("failures"),
+            office,
+            &model,
+        )?;
     }
     write_file(
         &args.output.out.join("stress.json"),

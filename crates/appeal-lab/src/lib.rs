@@ -25,5 +25,8 @@ pub mod scenario;
 pub mod stats;
 pub mod stress;
 
-pub use mission::{MissionOptions, MissionResult, TrajectoryPoint, drive_mission, run_mission};
+pub use mission::{
+    MissionOptions, MissionResult, TrajectoryPoint, drive_mission, drive_mission_observed,
+    run_mission, run_mission_observed,
+};
 pub use scenario::{Scenario, ScenarioError};

@@ -131,13 +131,34 @@ pub fn run_mission(
     options: &MissionOptions,
     on_task: impl FnMut(&TaskReport),
 ) -> Result<MissionResult, MissionError> {
+    run_mission_observed(
+        scenario,
+        sequence,
+        policy,
+        seed,
+        options,
+        on_task,
+        |_, _| {},
+    )
+}
+
+/// [`run_mission`] with an observer of every control step (a recorder); it only looks.
+pub fn run_mission_observed(
+    scenario: &Scenario,
+    sequence: &[usize],
+    policy: Box<dyn ExpansionPolicy>,
+    seed: u64,
+    options: &MissionOptions,
+    on_task: impl FnMut(&TaskReport),
+    observer: impl FnMut(&appeal_sim::SimRobot, &StepView<'_>),
+) -> Result<MissionResult, MissionError> {
     if sequence.len() < 2 {
         return Err(MissionError::TooShort);
     }
     let start = scenario.start_pose(sequence[0], sequence[1]);
     let mut robot = scenario.robot(start, seed)?;
     let exec = scenario.executive(start, policy, localizer_seed(seed))?;
-    drive_mission(
+    drive_mission_observed(
         scenario,
         &mut robot,
         exec,
@@ -145,6 +166,7 @@ pub fn run_mission(
         options,
         |r: &SimRobot, _| r.true_pose(),
         on_task,
+        observer,
     )
 }
 
@@ -161,11 +183,35 @@ pub fn localizer_seed(seed: u64) -> u64 {
 pub fn drive_mission<R: Robot>(
     scenario: &Scenario,
     robot: &mut R,
+    exec: Executive,
+    sequence: &[usize],
+    options: &MissionOptions,
+    truth: impl Fn(&R, &StepView<'_>) -> Pose2,
+    on_task: impl FnMut(&TaskReport),
+) -> Result<MissionResult, MissionError> {
+    drive_mission_observed(
+        scenario,
+        robot,
+        exec,
+        sequence,
+        options,
+        truth,
+        on_task,
+        |_, _| {},
+    )
+}
+
+/// [`drive_mission`] with an observer of every control step (a recorder); it only looks.
+#[allow(clippy::too_many_arguments)]
+pub fn drive_mission_observed<R: Robot>(
+    scenario: &Scenario,
+    robot: &mut R,
     mut exec: Executive,
     sequence: &[usize],
     options: &MissionOptions,
     truth: impl Fn(&R, &StepView<'_>) -> Pose2,
     mut on_task: impl FnMut(&TaskReport),
+    mut observer: impl FnMut(&R, &StepView<'_>),
 ) -> Result<MissionResult, MissionError> {
     if sequence.len() < 2 {
         return Err(MissionError::TooShort);
@@ -193,6 +239,7 @@ pub fn drive_mission<R: Robot>(
     let mut expansion = None;
     let mut last_t = 0.0;
     let end = run(robot, &mut exec, options.limit, |r, step| {
+        observer(r, step);
         let obs = step.observation;
         last_t = obs.stamp.as_secs_f64();
         result.collisions += obs

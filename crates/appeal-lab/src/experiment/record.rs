@@ -25,6 +25,11 @@ pub struct RunRecord {
 }
 
 impl RunRecord {
+    /// Tasks that did not end in `done`.
+    pub fn failures(&self) -> usize {
+        self.reports.iter().filter(|r| !r.outcome.is_done()).count()
+    }
+
     /// The record of a mission; `default_index` is the default expansion's candidate index.
     pub fn of(result: &MissionResult, default_index: usize) -> Self {
         let projected = |x: &&appeal_agent::domain::ExpansionRecord| {
