@@ -65,6 +65,7 @@ impl Laser {
         world: &StaticWorld,
         pose: Pose2,
         people: &[Person],
+        discs: &[(Vec2, f64)],
         scan: &mut LaserScan,
     ) {
         let o = world.to_cells(pose.position());
@@ -81,7 +82,8 @@ impl Laser {
         scan.range_max = self.config.range_max;
         scan.ranges.clear();
         scan.ranges.extend_from_slice(&self.static_ranges);
-        self.add_people(&mut scan.ranges, pose, people);
+        let people = people.iter().map(|p| (p.position(), p.radius()));
+        self.add_people(&mut scan.ranges, pose, people.chain(discs.iter().copied()));
         self.add_noise(&mut scan.ranges);
     }
 
@@ -114,12 +116,16 @@ impl Laser {
         }
     }
 
-    fn add_people(&self, ranges: &mut [f64], pose: Pose2, people: &[Person]) {
+    fn add_people(
+        &self,
+        ranges: &mut [f64],
+        pose: Pose2,
+        people: impl Iterator<Item = (Vec2, f64)>,
+    ) {
         let n = self.dirs.len() as i64;
         let (a0, inc) = (self.config.angle_min(), self.config.angle_increment());
-        for person in people {
-            let q = pose.inverse_transform_point(person.position());
-            let r = person.radius();
+        for (centre, r) in people {
+            let q = pose.inverse_transform_point(centre);
             let dist = q.norm();
             if dist - r >= self.config.range_max {
                 continue;

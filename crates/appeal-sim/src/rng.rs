@@ -20,6 +20,8 @@ pub(crate) enum Stream {
     Odometry = 4,
     /// Actuation noise.
     Actuation = 5,
+    /// Injected faults: dead beams, spurious returns, kidnap destinations.
+    Faults = 6,
 }
 
 /// The stream `which` of `seed`.

@@ -16,6 +16,7 @@
 //! pose at that instant.
 
 use crate::boxes::place_boxes;
+use crate::faults::{Fault, FaultRecord, Faults, scale_wheels};
 use crate::gauss::Gauss;
 use crate::kinematics::{Limits, drive_arc};
 use crate::laser::Laser;
@@ -54,6 +55,9 @@ pub struct SimRobot {
     /// The last scan and the physics step it was taken at.
     scan: LaserScan,
     scan_at: Option<u64>,
+    /// Injected faults (none unless [`SimRobot::set_faults`] scheduled some).
+    faults: Faults,
+    seed: u64,
 }
 
 /// Builds a [`SimRobot`]; see [`SimRobot::builder`].
@@ -177,6 +181,12 @@ impl<'a> SimRobotBuilder<'a> {
                 ranges: Vec::new(),
             },
             scan_at: None,
+            faults: Faults::new(
+                Vec::new(),
+                dt,
+                Gauss::new(stream(self.seed, Stream::Faults)),
+            ),
+            seed: self.seed,
             world,
             crowd,
             config,
@@ -295,9 +305,29 @@ impl SimRobot {
         self.set_point
     }
 
+    /// Schedules injected faults (replacing any scheduled before); see [`crate::faults`]. Their
+    /// random choices come from the seed's own fault stream.
+    pub fn set_faults(&mut self, schedule: Vec<Fault>) {
+        let rng = Gauss::new(stream(self.seed, Stream::Faults));
+        self.faults = Faults::new(schedule, self.dt, rng);
+        self.scan_at = None;
+    }
+
+    /// Ground truth: the faults that have started so far, in order.
+    pub fn fault_log(&self) -> &[FaultRecord] {
+        &self.faults.log
+    }
+
+    /// Ground truth: the obstacle discs of the faults acting now (closed doors, crowds).
+    pub fn fault_discs(&self) -> &[(Vec2, f64)] {
+        &self.faults.discs
+    }
+
     fn collides(&self, p: Pose2) -> bool {
         let c = p.position();
-        self.world.disc_collides(c, self.radius) || self.crowd.disc_collides(c, self.radius)
+        self.world.disc_collides(c, self.radius)
+            || self.crowd.disc_collides(c, self.radius)
+            || discs_collide(&self.faults.discs, c, self.radius)
     }
 
     fn bump(&mut self) {
@@ -311,11 +341,29 @@ impl SimRobot {
     /// One physics step.
     fn step_physics(&mut self) {
         let dt = self.dt;
+        let mut wheels = None;
+        if !self.faults.is_empty() {
+            let (world, crowd) = (&self.world, &self.crowd);
+            let free = |p: Vec2, r: f64| !world.disc_collides(p, r) && !crowd.disc_collides(p, r);
+            let beams = self.config.laser.beams;
+            self.faults
+                .update(self.steps, dt, beams, &mut self.pose, self.radius, free);
+            let a = self.faults.actuation();
+            wheels = Some((a.truth, a.encoder));
+        }
         let before = self.velocity;
         let after = self.limits.ramp(before, self.set_point, dt);
         let mut ds = 0.5 * (before.v + after.v) * dt;
         let mut dth = 0.5 * (before.omega + after.omega) * dt;
         self.velocity = after;
+        // Wheel faults: the robot moves as its wheels truly turn, the encoders count their own.
+        let commanded = (ds, dth);
+        let mut encoder = (1.0, 1.0);
+        if let Some((truth, enc)) = wheels {
+            (ds, dth) = scale_wheels(ds, dth, truth);
+            encoder = enc;
+        }
+        let mut moved = 1.0;
         // A disc turning on the spot sweeps nothing; only translation can collide.
         let mut next = drive_arc(self.pose, ds, dth);
         if ds != 0.0 && self.collides(next) {
@@ -330,11 +378,17 @@ impl SimRobot {
             }
             ds *= lo;
             dth *= lo;
+            moved = lo;
             next = drive_arc(self.pose, ds, dth);
             self.bump();
         }
         self.pose = next;
-        self.odometry.integrate(ds, dth);
+        if wheels.is_some() {
+            let (ods, odth) = scale_wheels(commanded.0 * moved, commanded.1 * moved, encoder);
+            self.odometry.integrate(ods, odth);
+        } else {
+            self.odometry.integrate(ds, dth);
+        }
         if !self.crowd.people.is_empty()
             && self
                 .crowd
@@ -346,14 +400,27 @@ impl SimRobot {
     }
 }
 
+/// Whether a disc at `p` of radius `r` overlaps one of `discs`.
+fn discs_collide(discs: &[(Vec2, f64)], p: Vec2, r: f64) -> bool {
+    discs.iter().any(|&(c, cr)| c.distance(p) < cr + r)
+}
+
 impl Robot for SimRobot {
     type Error = SimError;
 
     fn observe(&mut self) -> Result<Observation, SimError> {
         // One scan per physics step: observing twice in a row returns the same scan.
         if self.scan_at != Some(self.steps) {
-            self.laser
-                .scan_into(&self.world, self.pose, &self.crowd.people, &mut self.scan);
+            self.laser.scan_into(
+                &self.world,
+                self.pose,
+                &self.crowd.people,
+                &self.faults.discs,
+                &mut self.scan,
+            );
+            if !self.faults.is_empty() {
+                self.faults.corrupt_scan(&mut self.scan);
+            }
             self.scan_at = Some(self.steps);
         }
         Ok(Observation {
@@ -371,6 +438,9 @@ impl Robot for SimRobot {
                 v: cmd.v,
                 omega: cmd.omega,
             });
+        }
+        if !self.faults.is_empty() && self.faults.actuation().commands_lost {
+            return Ok(());
         }
         let mut target = self.limits.clamp(cmd);
         let n = &self.config.noise;
