@@ -18,6 +18,7 @@ mod policy;
 mod run;
 mod serve;
 mod stress;
+mod stress_faults;
 
 /// APPEAL: a mobile robot that navigates faster because it projects its own plans.
 ///

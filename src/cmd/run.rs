@@ -4,7 +4,8 @@ use super::common::{ScenarioArgs, parse_sequence, prepare_out_dir, write_file};
 use anyhow::Context;
 use appeal_agent::{PolicySpec, PolicyStats, ProjectionMode, TaskReport};
 use appeal_lab::pictures::save_mission_picture;
-use appeal_lab::{MissionOptions, run_mission};
+use appeal_lab::faults::{FaultsFile, schedule};
+use appeal_lab::{MissionOptions, run_mission_with_faults};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 use std::io::Write;
@@ -38,6 +39,13 @@ pub struct RunArgs {
     /// Seed of the simulator (noise, boxes, people) and of RANDOM.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Inject faults from a FAULTS.toml (see `appeal stress --faults`), drawn from --seed and the
+    /// sequence as a stress episode draws them; needs --fault.
+    #[arg(long, value_name = "FAULTS.toml", requires = "fault")]
+    pub faults: Option<PathBuf>,
+    /// Which of the file's fault kinds (e.g. kidnap), or `mixed`.
+    #[arg(long, value_name = "KIND", requires = "faults")]
+    pub fault: Option<String>,
     /// Output directory.
     #[arg(
         short = 'o',
@@ -127,12 +135,21 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
             .progress_chars("=> "),
     );
     bar.set_prefix(args.policy.to_string());
-    let result = run_mission(
+    let faults = match (&args.faults, &args.fault) {
+        (Some(path), Some(kind)) => {
+            let file = FaultsFile::load(path)?;
+            let mix = file.mix(kind)?;
+            schedule(&file, mix, &scenario, &sequence, args.seed)
+        }
+        _ => Vec::new(),
+    };
+    let result = run_mission_with_faults(
         &scenario,
         &sequence,
         policy,
         args.seed,
         &MissionOptions::default(),
+        faults,
         |r| {
             bar.println(format!(
                 "{:>12}  {:>7.1} s  {:>3} ApproachPoints  {}",
@@ -145,6 +162,10 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         },
     )?;
     bar.finish_and_clear();
+    for f in &result.faults {
+        let end = f.ended.map_or("on".to_owned(), |e| format!("{e:.1} s"));
+        println!("fault {} ({}) {:.1} s – {end}", f.label, f.effect, f.started);
+    }
 
     let summary = Summary {
         policy: result.policy.clone(),

@@ -59,13 +59,26 @@ pub struct StressArgs {
     /// Overwrite existing output files.
     #[arg(long)]
     pub force: bool,
+    /// A fault campaign (e.g. experiments/worlds/faults.toml): the tasks fault-free, then with
+    /// each of the file's fault kinds alone, then mixed; writes OUT/faults.json, OUT/faults.md.
+    #[arg(long, value_name = "FAULTS.toml")]
+    pub faults: Option<PathBuf>,
+    /// With --faults: only this kind (or `mixed`), besides the fault-free run.
+    #[arg(long, value_name = "KIND", requires = "faults")]
+    pub fault: Option<String>,
 }
 
-const FILES: [&str; 3] = ["stress.json", "failures.txt", "failures"];
+const FILES: [&str; 5] = [
+    "stress.json",
+    "failures.txt",
+    "failures",
+    "faults.json",
+    "faults.md",
+];
 
 impl StressArgs {
     /// The `appeal run` command line that replays one episode's goals up to a task.
-    fn reproduce(&self, office_seed: u64, seed: u64, sequence: &[String]) -> String {
+    pub(super) fn reproduce(&self, office_seed: u64, seed: u64, sequence: &[String]) -> String {
         let sc = &self.scenario;
         let mut s = match (&sc.map, &sc.goals) {
             (Some(map), Some(goals)) => {
@@ -145,7 +158,19 @@ pub fn run(mut args: StressArgs) -> anyhow::Result<()> {
         tasks_per_episode: args.tasks_per_episode,
         seed: args.seed,
         pictures: Some(pictures),
+        faults: None,
     };
+    if let Some(path) = &args.faults {
+        let setup = super::stress_faults::Setup {
+            seeds: &seeds,
+            map,
+            sim: &sim,
+            agent: &agent,
+            model,
+            pool: &pool,
+        };
+        return super::stress_faults::run(&args, path, setup, &opts);
+    }
 
     let bar = ProgressBar::new(args.tasks as u64);
     bar.set_style(
@@ -247,7 +272,7 @@ fn spread_goals(args: &StressArgs) -> anyhow::Result<PathBuf> {
     Ok(path)
 }
 
-fn failures_text(report: &StressReport, site: Option<&Path>) -> String {
+pub(super) fn failures_text(report: &StressReport, site: Option<&Path>) -> String {
     let mut s = String::new();
     for f in &report.failures {
         let _ = writeln!(

@@ -10,6 +10,8 @@
 
 pub mod collect;
 pub mod experiment;
+pub mod fault_stats;
+pub mod faults;
 pub mod mission;
 pub mod pictures;
 pub mod scenario;
@@ -17,5 +19,7 @@ pub mod scenario;
 pub mod stats;
 pub mod stress;
 
-pub use mission::{MissionOptions, MissionResult, TrajectoryPoint, run_mission};
+pub use mission::{
+    MissionOptions, MissionResult, TrajectoryPoint, run_mission, run_mission_with_faults,
+};
 pub use scenario::{Scenario, ScenarioError};

@@ -94,6 +94,8 @@ pub struct MissionResult {
     pub end: RunEnd,
     /// The expansion policy's statistics (projecting policies).
     pub policy_stats: Option<appeal_agent::PolicyStats>,
+    /// Ground truth: the injected faults that started (see [`run_mission_with_faults`]).
+    pub faults: Vec<appeal_sim::FaultRecord>,
 }
 
 impl MissionResult {
@@ -121,6 +123,21 @@ pub fn run_mission(
     policy: Box<dyn ExpansionPolicy>,
     seed: u64,
     options: &MissionOptions,
+    on_task: impl FnMut(&TaskReport),
+) -> Result<MissionResult, MissionError> {
+    let faults = Vec::new();
+    run_mission_with_faults(scenario, sequence, policy, seed, options, faults, on_task)
+}
+
+/// [`run_mission`] with faults injected into the simulated robot on the schedule `faults`
+/// (see [`crate::faults`]).
+pub fn run_mission_with_faults(
+    scenario: &Scenario,
+    sequence: &[usize],
+    policy: Box<dyn ExpansionPolicy>,
+    seed: u64,
+    options: &MissionOptions,
+    faults: Vec<appeal_sim::Fault>,
     mut on_task: impl FnMut(&TaskReport),
 ) -> Result<MissionResult, MissionError> {
     if sequence.len() < 2 {
@@ -128,6 +145,7 @@ pub fn run_mission(
     }
     let start = scenario.start_pose(sequence[0], sequence[1]);
     let mut robot = scenario.robot(start, seed)?;
+    robot.set_faults(faults);
     let policy_name = policy.name();
     let mut exec = scenario.executive(start, policy, seed ^ 0x6d63_6c00)?;
     for (i, w) in sequence.windows(2).enumerate() {
@@ -148,6 +166,7 @@ pub fn run_mission(
         seconds: 0.0,
         end: RunEnd::Idle,
         policy_stats: None,
+        faults: Vec::new(),
     };
     let mut expansion = None;
     let mut last_t = 0.0;
@@ -192,6 +211,7 @@ pub fn run_mission(
         Flow::Continue
     })?;
     result.end = end;
+    result.faults = robot.fault_log().to_vec();
     result.seconds = last_t;
     result.policy_stats = exec.expansion_policy().stats();
     Ok(result)

@@ -22,7 +22,9 @@
 //! ended by then is reported as [`HUNG`].
 
 use crate::collect::{derive_seed, random_sequence};
-use crate::mission::{MissionError, MissionOptions, run_mission};
+use crate::fault_stats::{LocalizationStats, TaskTime, hit, localization};
+use crate::faults::{FaultMix, FaultsFile, schedule};
+use crate::mission::{MissionError, MissionOptions, run_mission_with_faults};
 use crate::scenario::{Scenario, ScenarioError};
 use appeal_agent::{ExpansionPolicy, PolicyError, RunEnd, TaskOutcome, TaskReport};
 use appeal_core::{Pose2, Vec2};
@@ -32,6 +34,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
+use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Duration;
 use thiserror::Error;
@@ -60,6 +63,8 @@ pub struct StressOptions {
     pub seed: u64,
     /// Where to draw a picture of every failed task (`None`: no pictures).
     pub pictures: Option<PathBuf>,
+    /// Faults to inject (a FAULTS.toml and which of its kinds), drawn per episode from its seed.
+    pub faults: Option<(Arc<FaultsFile>, FaultMix)>,
 }
 
 impl Default for StressOptions {
@@ -69,6 +74,7 @@ impl Default for StressOptions {
             tasks_per_episode: 10,
             seed: 1,
             pictures: None,
+            faults: None,
         }
     }
 }
@@ -196,6 +202,15 @@ pub struct StressReport {
     pub offices: Vec<OfficeStats>,
     pub failures: Vec<StressFailure>,
     pub collision_episodes: Vec<CollisionEpisode>,
+    /// The injected fault variant (`None`: fault-free).
+    pub fault: Option<String>,
+    /// Injected faults that started, in all.
+    pub faults_started: usize,
+    /// The pose estimate lost and regained (against ground truth), over every episode.
+    pub localization: LocalizationStats,
+    /// Every task's time, for pairing with a fault-free run.
+    #[serde(skip)]
+    pub task_times: Vec<TaskTime>,
 }
 
 /// One episode's share of the report.
@@ -212,6 +227,9 @@ struct EpisodeOut {
     simulated: f64,
     failures: Vec<StressFailure>,
     collision_episode: Option<CollisionEpisode>,
+    task_times: Vec<TaskTime>,
+    localization: LocalizationStats,
+    faults_started: usize,
 }
 
 /// Whether a rendered plan shows a task or an expansion that failed with `collision`.
@@ -306,7 +324,10 @@ where
         expansions: false,
         plans: true,
     };
-    let result = run_mission(scenario, &sequence, policy, seed, &options, |_| {
+    let faults = opts.faults.as_ref().map_or_else(Vec::new, |(file, mix)| {
+        schedule(file, *mix, scenario, &sequence, seed)
+    });
+    let result = run_mission_with_faults(scenario, &sequence, policy, seed, &options, faults, |_| {
         progress(done_tasks.fetch_add(1, Ordering::Relaxed) + 1);
     })
     .map_err(|source| StressError::Mission {
@@ -327,7 +348,12 @@ where
             |r| r.name.clone(),
         ),
         index,
-        sequence: names[..index + 2].to_vec(),
+        // With faults, the whole episode: its schedule is drawn from all of its tasks.
+        sequence: if opts.faults.is_some() {
+            names.clone()
+        } else {
+            names[..index + 2].to_vec()
+        },
         seconds: r.map_or(0.0, |r| r.seconds),
         approaches: r.map_or(0, |r| r.approaches),
         recoveries: r.map_or(0, |r| r.recoveries),
@@ -356,6 +382,9 @@ where
         simulated: result.seconds,
         failures: Vec::new(),
         collision_episode: None,
+        task_times: Vec::new(),
+        localization: localization(&result.trajectory),
+        faults_started: result.faults.len(),
     };
     let mut collided_tasks = Vec::new();
     // The boxes of this episode's world (the same seed places the same boxes), for diagnosis.
@@ -369,6 +398,13 @@ where
         } else {
             plans.next()
         };
+        out.task_times.push(TaskTime {
+            episode: e,
+            index,
+            seconds: r.seconds,
+            done: r.outcome.is_done(),
+            hit: hit(r, &result.faults),
+        });
         out.seconds += r.seconds;
         out.recoveries += r.recoveries;
         out.approaches += r.approaches;
@@ -516,6 +552,10 @@ where
             .collect(),
         failures: Vec::new(),
         collision_episodes: Vec::new(),
+        fault: opts.faults.as_ref().map(|(_, m)| m.name().to_owned()),
+        faults_started: 0,
+        localization: LocalizationStats::default(),
+        task_times: Vec::new(),
     };
     let (mut seconds, mut seconds_done) = (0.0, 0.0);
     for out in outs.into_iter().flatten() {
@@ -537,6 +577,9 @@ where
             *report.by_reason.entry(f.reason.clone()).or_default() += 1;
         }
         report.failures.extend(out.failures);
+        report.faults_started += out.faults_started;
+        report.localization.add(&out.localization);
+        report.task_times.extend(out.task_times);
         report.collision_episodes.extend(out.collision_episode);
     }
     report.failed = report.failures.len();
