@@ -3,8 +3,8 @@
 use super::common::{ScenarioArgs, parse_sequence, prepare_out_dir, write_file};
 use anyhow::Context;
 use appeal_agent::{PolicySpec, PolicyStats, ProjectionMode, TaskReport};
-use appeal_lab::pictures::save_mission_picture;
 use appeal_lab::faults::{FaultsFile, schedule};
+use appeal_lab::pictures::save_mission_picture;
 use appeal_lab::{MissionOptions, run_mission_with_faults};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
@@ -164,7 +164,10 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     bar.finish_and_clear();
     for f in &result.faults {
         let end = f.ended.map_or("on".to_owned(), |e| format!("{e:.1} s"));
-        println!("fault {} ({}) {:.1} s – {end}", f.label, f.effect, f.started);
+        println!(
+            "fault {} ({}) {:.1} s – {end}",
+            f.label, f.effect, f.started
+        );
     }
 
     let summary = Summary {

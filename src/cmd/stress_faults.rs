@@ -44,9 +44,11 @@ pub fn run(
     let variants = 1 + file.mixes().len();
     let bar = ProgressBar::new((args.tasks * variants) as u64);
     bar.set_style(
-        ProgressStyle::with_template("faults [{bar:30}] {pos}/{len} tasks  {msg}  {elapsed} (eta {eta})")
-            .expect("valid template")
-            .progress_chars("=> "),
+        ProgressStyle::with_template(
+            "faults [{bar:30}] {pos}/{len} tasks  {msg}  {elapsed} (eta {eta})",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
     );
     let started = Instant::now();
     let spec: PolicySpec = args.policy;

@@ -75,9 +75,9 @@ pub struct TaskTime {
 
 /// Whether a fault acted during `report`'s task.
 pub fn hit(report: &TaskReport, faults: &[FaultRecord]) -> bool {
-    faults.iter().any(|f| {
-        f.started <= report.ended && f.ended.is_none_or(|end| end >= report.started)
-    })
+    faults
+        .iter()
+        .any(|f| f.started <= report.ended && f.ended.is_none_or(|end| end >= report.started))
 }
 
 /// One row of the campaign table.

@@ -280,7 +280,10 @@ impl FaultsFile {
         };
         let c = &self.campaign;
         if c.faults_per_episode == 0 {
-            return Err(bad("campaign.faults_per_episode", "must be at least 1".into()));
+            return Err(bad(
+                "campaign.faults_per_episode",
+                "must be at least 1".into(),
+            ));
         }
         range("campaign.start", c.start, f64::MAX)?;
         const LONG: f64 = 3600.0;
@@ -537,7 +540,12 @@ fn door(
     let half = 1.5 * clearance(scenario, field, p) + DOOR_DISC;
     let n = (2.0 * half / DOOR_DISC).ceil() as usize + 1;
     let discs = (0..n)
-        .map(|i| (p + across * (-half + 2.0 * half * i as f64 / (n - 1) as f64), DOOR_DISC))
+        .map(|i| {
+            (
+                p + across * (-half + 2.0 * half * i as f64 / (n - 1) as f64),
+                DOOR_DISC,
+            )
+        })
         .collect();
     Some((p, discs))
 }
@@ -590,29 +598,90 @@ distance = [2.0, 5.0]
         assert_eq!(f.kinds(), [FaultKind::LaserDropout, FaultKind::Kidnap]);
         assert_eq!(f.mixes().len(), 3);
         assert_eq!(f.mix("kidnap").unwrap(), FaultMix::Only(FaultKind::Kidnap));
-        assert!(f.mix("door").unwrap_err().to_string().contains("laser_dropout"));
+        assert!(
+            f.mix("door")
+                .unwrap_err()
+                .to_string()
+                .contains("laser_dropout")
+        );
     }
 
     #[test]
     fn bad_files_name_the_file_and_the_field() {
         let cases = [
             (GOOD.replace("[kidnap]", "[kidnapping]"), "kidnapping"),
-            (GOOD.replace("[0.5, 2.0]", "[-0.5, 2.0]"), "laser_dropout.duration"),
-            (GOOD.replace("[0.5, 2.0]", "[2.0, 0.5]"), "laser_dropout.duration"),
-            (GOOD.replace("[0.5, 2.0]", "[0.5, nan]"), "laser_dropout.duration"),
-            (GOOD.replace("0.5\n\n[kidnap]", "1.5\n\n[kidnap]"), "max_range_share"),
-            (GOOD.replace("= 2\n", "= 0\n"), "campaign.faults_per_episode"),
+            (
+                GOOD.replace("[0.5, 2.0]", "[-0.5, 2.0]"),
+                "laser_dropout.duration",
+            ),
+            (
+                GOOD.replace("[0.5, 2.0]", "[2.0, 0.5]"),
+                "laser_dropout.duration",
+            ),
+            (
+                GOOD.replace("[0.5, 2.0]", "[0.5, nan]"),
+                "laser_dropout.duration",
+            ),
+            (
+                GOOD.replace("0.5\n\n[kidnap]", "1.5\n\n[kidnap]"),
+                "max_range_share",
+            ),
+            (
+                GOOD.replace("= 2\n", "= 0\n"),
+                "campaign.faults_per_episode",
+            ),
             (GOOD.replace("distance", "distanse"), "distanse"),
         ];
         for (text, field) in cases {
             let e = parse(&text).unwrap_err().to_string();
-            assert!(e.contains("FAULTS.toml") && e.contains(field), "{field}: {e}");
+            assert!(
+                e.contains("FAULTS.toml") && e.contains(field),
+                "{field}: {e}"
+            );
+        }
+    }
+
+    #[test]
+    fn schedules_come_from_the_seed_and_doors_close_narrow_passages() {
+        let path =
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments/worlds/faults.toml");
+        let file = FaultsFile::load(&path).unwrap();
+        let scenario = Scenario::generated(
+            1,
+            appeal_sim::SimConfig::default(),
+            appeal_agent::AgentConfig::default(),
+        )
+        .unwrap();
+        let seq = [0, 5, 9, 3];
+        let a = schedule(&file, FaultMix::Mixed, &scenario, &seq, 7);
+        assert_eq!(a, schedule(&file, FaultMix::Mixed, &scenario, &seq, 7));
+        assert_ne!(a, schedule(&file, FaultMix::Mixed, &scenario, &seq, 8));
+        assert_eq!(a.len(), file.campaign.faults_per_episode);
+        let doors = schedule(&file, FaultMix::Only(FaultKind::Door), &scenario, &seq, 7);
+        assert!(!doors.is_empty());
+        let field = DistanceField::from_grid(&scenario.grid, Obstacles::OccupiedOrUnknown);
+        for d in &doors {
+            let (at, approach) = d.near.unwrap();
+            assert_eq!(approach, 3.0);
+            // A door: the passage there is at most 2 m wide.
+            assert!(clearance(&scenario, &field, at) < 1.0);
+            let FaultEffect::Obstacle { discs } = &d.effect else {
+                panic!("{d:?}")
+            };
+            assert!(discs.len() >= 3 && d.duration == 30.0);
+        }
+        for (kind, f) in FaultKind::ALL
+            .iter()
+            .zip(FaultKind::ALL.map(|k| schedule(&file, FaultMix::Only(k), &scenario, &seq, 7)))
+        {
+            assert!(f.iter().all(|x| x.label == kind.name()), "{kind:?}");
         }
     }
 
     #[test]
     fn the_bundled_file_is_valid() {
-        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments/worlds/faults.toml");
+        let path =
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments/worlds/faults.toml");
         let f = FaultsFile::load(&path).unwrap();
         assert_eq!(f.kinds().len(), FaultKind::ALL.len());
     }

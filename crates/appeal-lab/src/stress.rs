@@ -327,15 +327,16 @@ where
     let faults = opts.faults.as_ref().map_or_else(Vec::new, |(file, mix)| {
         schedule(file, *mix, scenario, &sequence, seed)
     });
-    let result = run_mission_with_faults(scenario, &sequence, policy, seed, &options, faults, |_| {
-        progress(done_tasks.fetch_add(1, Ordering::Relaxed) + 1);
-    })
-    .map_err(|source| StressError::Mission {
-        episode: e,
-        office_seed: office.seed,
-        seed,
-        source,
-    })?;
+    let result =
+        run_mission_with_faults(scenario, &sequence, policy, seed, &options, faults, |_| {
+            progress(done_tasks.fetch_add(1, Ordering::Relaxed) + 1);
+        })
+        .map_err(|source| StressError::Mission {
+            episode: e,
+            office_seed: office.seed,
+            seed,
+            source,
+        })?;
 
     let failure = |index: usize, reason: String, detail, r: Option<&TaskReport>| StressFailure {
         reason,

@@ -1,0 +1,127 @@
+//! `appeal stress --faults`: a small fault campaign end to end — every task of every variant ends,
+//! the faults are counted, a bad FAULTS.toml is refused with the file and the field named.
+
+mod common;
+use common::appeal;
+
+use appeal_core::Pose2;
+use appeal_map::{Cell, Occupancy, OccupancyGrid, SaveOptions, save_map};
+use std::path::{Path, PathBuf};
+
+/// A 6 m × 4 m room and a 4 m × 4 m room joined by a 1 m door, at 5 cm.
+fn write_map(dir: &Path) -> PathBuf {
+    let mut g = OccupancyGrid::filled(220, 100, 0.05, Pose2::IDENTITY, Occupancy::Unknown);
+    for y in 5..95 {
+        for x in 5..215 {
+            let wall =
+                y == 5 || y == 94 || x == 5 || x == 214 || (x == 130 && !(40..60).contains(&y));
+            let o = if wall {
+                Occupancy::Occupied
+            } else {
+                Occupancy::Free
+            };
+            g.set(Cell::new(x, y), o);
+        }
+    }
+    let yaml = dir.join("rooms.yaml");
+    save_map(&g, &yaml, &SaveOptions::default()).expect("saves");
+    yaml
+}
+
+const FAULTS: &str = r#"
+[campaign]
+faults_per_episode = 2
+start = [1.0, 6.0]
+
+[laser_dropout]
+duration = [0.5, 2.0]
+max_range_share = 0.5
+
+[cpu_starvation]
+duration = [0.3, 1.0]
+
+[door]
+duration = [10.0, 10.0]
+approach = 3.0
+"#;
+
+fn text(out: &std::process::Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    )
+}
+
+#[test]
+fn a_fault_campaign_ends_every_task_and_counts_the_faults() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = write_map(dir.path());
+    let faults = dir.path().join("FAULTS.toml");
+    std::fs::write(&faults, FAULTS).unwrap();
+    let out_dir = dir.path().join("out");
+    let out = appeal(&[
+        "stress",
+        map.to_str().unwrap(),
+        "--tasks",
+        "4",
+        "--tasks-per-episode",
+        "2",
+        "--goal-count",
+        "4",
+        "--policy",
+        "default",
+        "--faults",
+        faults.to_str().unwrap(),
+        "-o",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", text(&out));
+    let report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out_dir.join("faults.json")).unwrap()).unwrap();
+    let rows = report["rows"].as_array().unwrap();
+    let names: Vec<&str> = rows.iter().map(|r| r["fault"].as_str().unwrap()).collect();
+    assert_eq!(
+        names,
+        ["none", "laser_dropout", "door", "cpu_starvation", "mixed"]
+    );
+    for r in rows {
+        assert_eq!(r["tasks"], 4, "{r}");
+        assert_eq!(r["hung"], 0, "{r}");
+        let ended = r["done"].as_u64().unwrap() + r["failed"].as_u64().unwrap();
+        assert_eq!(ended, 4, "{r}");
+    }
+    assert_eq!(rows[0]["faults_started"], 0);
+    // Time-triggered faults start in every episode: two episodes, two faults each.
+    assert_eq!(rows[1]["faults_started"], 4, "{}", rows[1]);
+    assert_eq!(rows[3]["faults_started"], 4, "{}", rows[3]);
+    assert!(text(&out).contains("| laser_dropout |"), "{}", text(&out));
+    assert!(out_dir.join("faults.md").exists());
+}
+
+#[test]
+fn a_bad_faults_file_names_the_file_and_the_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = write_map(dir.path());
+    let faults = dir.path().join("BAD.toml");
+    std::fs::write(&faults, FAULTS.replace("[0.3, 1.0]", "[-1.0, 1.0]")).unwrap();
+    let out = appeal(&[
+        "stress",
+        map.to_str().unwrap(),
+        "--tasks",
+        "1",
+        "--goal-count",
+        "4",
+        "--faults",
+        faults.to_str().unwrap(),
+        "-o",
+        dir.path().join("out").to_str().unwrap(),
+    ]);
+    assert!(!out.status.success());
+    let t = text(&out);
+    assert!(
+        t.contains("BAD.toml") && t.contains("cpu_starvation.duration"),
+        "{t}"
+    );
+    assert!(!t.contains("panicked"), "{t}");
+}
