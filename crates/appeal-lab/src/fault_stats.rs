@@ -178,6 +178,22 @@ where
     O: FnMut(u64) -> Result<Scenario, ScenarioError>,
     F: Fn(&Scenario, u64) -> Result<Box<dyn ExpansionPolicy>, PolicyError> + Sync,
 {
+    // Each office is built once and shared by every variant: the navigation policies its world
+    // caches are the same functions of the goal whatever faults a robot meets.
+    let mut built: HashMap<u64, Scenario> = HashMap::new();
+    let mut office = |seed: u64| -> Result<Scenario, ScenarioError> {
+        if !built.contains_key(&seed) {
+            built.insert(seed, make_office(seed)?);
+        }
+        let s = &built[&seed];
+        Ok(Scenario {
+            source: s.source.clone(),
+            grid: s.grid.clone(),
+            goals: s.goals.clone(),
+            sim: s.sim.clone(),
+            world: Arc::clone(&s.world),
+        })
+    };
     let mut variants = vec![None];
     variants.extend(file.mixes().into_iter().map(Some));
     let mut reports = Vec::new();
@@ -187,7 +203,7 @@ where
             faults: v.map(|m| (Arc::clone(file), m)),
             ..opts.clone()
         };
-        let r = stress(office_seeds, &mut make_office, &o, &make_policy, |n| {
+        let r = stress(office_seeds, &mut office, &o, &make_policy, |n| {
             progress(name, n)
         })?;
         reports.push(r);
