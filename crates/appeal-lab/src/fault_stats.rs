@@ -182,10 +182,10 @@ where
     // caches are the same functions of the goal whatever faults a robot meets.
     let mut built: HashMap<u64, Scenario> = HashMap::new();
     let mut office = |seed: u64| -> Result<Scenario, ScenarioError> {
-        if !built.contains_key(&seed) {
-            built.insert(seed, make_office(seed)?);
-        }
-        let s = &built[&seed];
+        let s = match built.entry(seed) {
+            std::collections::hash_map::Entry::Occupied(e) => e.into_mut(),
+            std::collections::hash_map::Entry::Vacant(e) => e.insert(make_office(seed)?),
+        };
         Ok(Scenario {
             source: s.source.clone(),
             grid: s.grid.clone(),
@@ -199,13 +199,27 @@ where
     let mut reports = Vec::new();
     for v in variants {
         let name = v.map_or("none", FaultMix::name);
+        // Each variant's failure pictures in a directory of its own.
+        let pictures = opts.pictures.as_ref().map(|p| p.join(name));
+        if let Some(p) = &pictures {
+            std::fs::create_dir_all(p).map_err(|source| StressError::Pictures {
+                path: p.clone(),
+                source,
+            })?;
+        }
         let o = StressOptions {
             faults: v.map(|m| (Arc::clone(file), m)),
+            pictures,
             ..opts.clone()
         };
-        let r = stress(office_seeds, &mut office, &o, &make_policy, |n| {
+        let mut r = stress(office_seeds, &mut office, &o, &make_policy, |n| {
             progress(name, n)
         })?;
+        for f in &mut r.failures {
+            if let Some(p) = &mut f.picture {
+                *p = format!("{name}/{p}");
+            }
+        }
         reports.push(r);
     }
     let rows = reports.iter().map(|r| row(r, &reports[0])).collect();

@@ -96,6 +96,11 @@ pub enum StressError {
     Policy(#[from] PolicyError),
     #[error("office {seed}: {source}")]
     Office { seed: u64, source: ScenarioError },
+    #[error("cannot create the pictures directory {path}: {source}")]
+    Pictures {
+        path: PathBuf,
+        source: std::io::Error,
+    },
     #[error("episode {episode} (office {office_seed}, seed {seed}): {source}")]
     Mission {
         episode: usize,
