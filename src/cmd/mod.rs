@@ -21,6 +21,7 @@ mod replay;
 mod run;
 mod serve;
 mod stress;
+mod stress_faults;
 
 /// APPEAL: a mobile robot that navigates faster because it projects its own plans.
 ///

@@ -135,6 +135,7 @@ pub fn record_experiment(
                 policy,
                 run.seed,
                 &MissionOptions::reports_only(),
+                Vec::new(),
                 |_| {},
                 |robot, step| recorder.step(Some(robot.true_pose()), step),
             )?;
@@ -205,6 +206,7 @@ pub fn record_failures(
             policy,
             f.seed,
             &MissionOptions::reports_only(),
+            Vec::new(),
             |_| {},
             |robot, step| recorder.step(Some(robot.true_pose()), step),
         )?;

@@ -96,6 +96,7 @@ pub fn run(args: ReplayArgs) -> anyhow::Result<()> {
         policy,
         seed,
         &options,
+        Vec::new(),
         |_| {},
         |_, step| {
             for e in step.events {

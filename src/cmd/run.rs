@@ -4,6 +4,7 @@ use super::common::{
     OutputArgs, ScenarioArgs, SeedArg, parse_sequence, prepare_out_dir, write_file,
 };
 use appeal_agent::{PolicySpec, PolicyStats, ProjectionMode, TaskReport};
+use appeal_lab::faults::{FaultsFile, schedule};
 use appeal_lab::pictures::save_mission_picture;
 use appeal_lab::{MissionOptions, run_mission_observed};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -44,6 +45,13 @@ pub struct RunArgs {
     pub output: OutputArgs,
     #[command(flatten)]
     pub record: super::record::RecordArgs,
+    /// Inject faults from a FAULTS.toml (see `appeal stress --faults`), drawn from --seed and the
+    /// sequence as a stress episode draws them; needs --fault.
+    #[arg(long, value_name = "FAULTS.toml", requires = "fault")]
+    pub faults: Option<PathBuf>,
+    /// Which of the file's fault kinds (e.g. kidnap), or `mixed`.
+    #[arg(long, value_name = "KIND", requires = "faults")]
+    pub fault: Option<String>,
 }
 
 const FILES: [&str; 5] = [
@@ -141,12 +149,21 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
             .progress_chars("=> "),
     );
     bar.set_prefix(args.policy.to_string());
+    let faults = match (&args.faults, &args.fault) {
+        (Some(path), Some(kind)) => {
+            let file = FaultsFile::load(path)?;
+            let mix = file.mix(kind)?;
+            schedule(&file, mix, &scenario, &sequence, args.seed.seed)
+        }
+        _ => Vec::new(),
+    };
     let result = run_mission_observed(
         &scenario,
         &sequence,
         policy,
         args.seed.seed,
         &MissionOptions::default(),
+        faults,
         |r| {
             bar.println(format!(
                 "{:>12}  {:>7.1} s  {:>3} ApproachPoints  {}",
@@ -164,6 +181,13 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         },
     )?;
     bar.finish_and_clear();
+    for f in &result.faults {
+        let end = f.ended.map_or("on".to_owned(), |e| format!("{e:.1} s"));
+        println!(
+            "fault {} ({}) {:.1} s – {end}",
+            f.label, f.effect, f.started
+        );
+    }
     super::record::finish(recorder)?;
 
     let summary = Summary {

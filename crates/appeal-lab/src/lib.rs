@@ -18,6 +18,8 @@ pub mod atomic;
 pub mod collect;
 pub mod collect_store;
 pub mod experiment;
+pub mod fault_stats;
+pub mod faults;
 pub mod mission;
 pub mod pictures;
 pub mod scenario;
@@ -27,6 +29,6 @@ pub mod stress;
 
 pub use mission::{
     MissionOptions, MissionResult, TrajectoryPoint, drive_mission, drive_mission_observed,
-    run_mission, run_mission_observed,
+    run_mission, run_mission_observed, run_mission_with_faults,
 };
 pub use scenario::{Scenario, ScenarioError};

@@ -101,6 +101,8 @@ pub struct MissionResult {
     pub end: RunEnd,
     /// The expansion policy's statistics (projecting policies).
     pub policy_stats: Option<appeal_agent::PolicyStats>,
+    /// Ground truth: the injected faults that started (see [`run_mission_with_faults`]).
+    pub faults: Vec<appeal_sim::FaultRecord>,
 }
 
 impl MissionResult {
@@ -131,24 +133,50 @@ pub fn run_mission(
     options: &MissionOptions,
     on_task: impl FnMut(&TaskReport),
 ) -> Result<MissionResult, MissionError> {
+    run_mission_with_faults(
+        scenario,
+        sequence,
+        policy,
+        seed,
+        options,
+        Vec::new(),
+        on_task,
+    )
+}
+
+/// [`run_mission`] with faults injected into the simulated robot on the schedule `faults`
+/// (see [`crate::faults`]).
+pub fn run_mission_with_faults(
+    scenario: &Scenario,
+    sequence: &[usize],
+    policy: Box<dyn ExpansionPolicy>,
+    seed: u64,
+    options: &MissionOptions,
+    faults: Vec<appeal_sim::Fault>,
+    on_task: impl FnMut(&TaskReport),
+) -> Result<MissionResult, MissionError> {
     run_mission_observed(
         scenario,
         sequence,
         policy,
         seed,
         options,
+        faults,
         on_task,
         |_, _| {},
     )
 }
 
-/// [`run_mission`] with an observer of every control step (a recorder); it only looks.
+/// [`run_mission_with_faults`] with an observer of every control step (a recorder); it only
+/// looks.
+#[allow(clippy::too_many_arguments)]
 pub fn run_mission_observed(
     scenario: &Scenario,
     sequence: &[usize],
     policy: Box<dyn ExpansionPolicy>,
     seed: u64,
     options: &MissionOptions,
+    faults: Vec<appeal_sim::Fault>,
     on_task: impl FnMut(&TaskReport),
     observer: impl FnMut(&appeal_sim::SimRobot, &StepView<'_>),
 ) -> Result<MissionResult, MissionError> {
@@ -157,8 +185,9 @@ pub fn run_mission_observed(
     }
     let start = scenario.start_pose(sequence[0], sequence[1]);
     let mut robot = scenario.robot(start, seed)?;
+    robot.set_faults(faults);
     let exec = scenario.executive(start, policy, localizer_seed(seed))?;
-    drive_mission_observed(
+    let mut result = drive_mission_observed(
         scenario,
         &mut robot,
         exec,
@@ -167,7 +196,9 @@ pub fn run_mission_observed(
         |r: &SimRobot, _| r.true_pose(),
         on_task,
         observer,
-    )
+    )?;
+    result.faults = robot.fault_log().to_vec();
+    Ok(result)
 }
 
 /// The localizer's seed in a mission whose simulator has `seed`.
@@ -235,6 +266,7 @@ pub fn drive_mission_observed<R: Robot>(
         seconds: 0.0,
         end: RunEnd::Idle,
         policy_stats: None,
+        faults: Vec::new(),
     };
     let mut expansion = None;
     let mut last_t = 0.0;

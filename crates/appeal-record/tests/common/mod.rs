@@ -61,6 +61,7 @@ pub fn mission(
         policy,
         SEED,
         &MissionOptions::reports_only(),
+        Vec::new(),
         |_| {},
         |robot, view| {
             if let Some(r) = &mut recorder {
