@@ -11,6 +11,7 @@
 //! - [`expansion`]: expansion policies (DEFAULT, RANDOM; [`coded`] CODED; [`projection`] PROJ(k)).
 //! - [`cost_model`]: predicted ApproachPoint durations, learned (model trees) or analytic.
 //! - [`projection`]: plan projection — the search over ApproachPoint sequences.
+//! - [`errands`]: ordering a set of goals by projected task times (plan projection one level up).
 //! - [`features`]: the path features an ApproachPoint's duration is predicted from.
 //! - [`Executive`]: the control step — localize, monitor, expand lazily, act, log.
 //! - [`run`](run::run): the one loop that ticks the executive against a [`appeal_core::Robot`].
@@ -23,6 +24,7 @@ pub mod coded;
 pub mod config;
 pub mod cost_model;
 pub mod domain;
+pub mod errands;
 pub mod executive;
 pub mod expansion;
 pub mod features;
