@@ -427,9 +427,13 @@ mod tests {
 
     #[test]
     fn bad_costs_and_too_many_stops_are_errors() {
-        let e = cost_matrix::<ErrandError>(3, |i, j| Ok(if (i, j) == (2, 1) { f64::NAN } else { 1.0 }))
-            .unwrap_err();
-        assert!(matches!(e, ErrandError::BadCost { from: 2, to: 1, .. }), "{e}");
+        let e =
+            cost_matrix::<ErrandError>(3, |i, j| Ok(if (i, j) == (2, 1) { f64::NAN } else { 1.0 }))
+                .unwrap_err();
+        assert!(
+            matches!(e, ErrandError::BadCost { from: 2, to: 1, .. }),
+            "{e}"
+        );
         assert!(matches!(
             held_karp(HELD_KARP_LIMIT + 2, |_, _| 1.0, false),
             Err(ErrandError::TooManyStops(_))

@@ -7,6 +7,8 @@
 //!   control loop ([`appeal_agent::run`]); [`drive_mission`] takes any [`appeal_core::Robot`].
 //! - [`atomic`]: every output file is written whole or not at all.
 //! - [`collect`]: training data from RANDOM expansions between random goals.
+//! - [`errands`]: delivery rounds ordered as given, by nearest neighbour or by projected time, and
+//!   their comparison on the simulator.
 //! - [`experiment`]: the paper's experiments — collect, learn, evaluate, test, report.
 //! - [`stress`]: reliability over many random tasks among boxes and people, each failure with the
 //!   command that reproduces it.
@@ -17,6 +19,7 @@
 pub mod atomic;
 pub mod collect;
 pub mod collect_store;
+pub mod errands;
 pub mod experiment;
 pub mod mission;
 pub mod pictures;
