@@ -5,6 +5,7 @@ use clap::{Parser, Subcommand};
 mod collect;
 mod common;
 mod drive;
+mod errands;
 mod experiment;
 mod learn;
 mod map;
@@ -59,6 +60,9 @@ pub enum Command {
     /// Serve the simulated robot on a web page (the deliberation layer): add navigation tasks by
     /// clicking the map, watch the plan, the projection and the robot live.
     Serve(serve::ServeArgs),
+    /// Order delivery rounds as given, by nearest neighbour or by projected time; drive each
+    /// order on the simulator and test the differences.
+    Errands(errands::ErrandsArgs),
     /// Measure reliability: many random navigation tasks on generated offices with boxes and
     /// people; failures by reason, each with a command that reproduces it.
     Stress(stress::StressArgs),
@@ -77,5 +81,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Plan(args) => plan::run(args),
         Command::Serve(args) => serve::run(args),
         Command::Stress(args) => stress::run(args),
+        Command::Errands(args) => errands::run(args),
     }
 }

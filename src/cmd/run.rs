@@ -27,6 +27,18 @@ pub struct RunArgs {
     /// Default: every goal in file order.
     #[arg(long, value_name = "g0,g3,g1")]
     pub sequence: Option<String>,
+    /// A delivery round instead of --sequence: the robot starts at the first goal and visits the
+    /// others once each, in the order --order picks.
+    #[arg(long, value_name = "g3,g7,g1", conflicts_with = "sequence")]
+    pub visit: Option<String>,
+    /// How to order --visit: given (as listed), nearest (shortest MDP path next) or projected
+    /// (least total projected time: exact up to 10 goals to visit, 2-opt/or-opt beyond; needs
+    /// --model).
+    #[arg(long, default_value = "given", requires = "visit")]
+    pub order: appeal_lab::errands::Order,
+    /// With --visit: return to the first goal at the end.
+    #[arg(long = "return", requires = "visit")]
+    pub return_to_start: bool,
     /// Expansion policy: default, random, coded, proj or proj:K.
     #[arg(long, default_value = "default")]
     pub policy: PolicySpec,
@@ -98,16 +110,27 @@ impl ProjectionReport {
 pub fn run(args: RunArgs) -> anyhow::Result<()> {
     prepare_out_dir(&args.output.out, &FILES, args.output.force)?;
     let scenario = args.scenario.load()?;
-    let sequence = parse_sequence(&scenario, args.sequence.as_deref())?;
+    let sequence = match &args.visit {
+        Some(list) => super::errands::visit_sequence(
+            &scenario,
+            list,
+            args.order,
+            args.model.as_deref(),
+            args.return_to_start,
+        )?,
+        None => parse_sequence(&scenario, args.sequence.as_deref())?,
+    };
     scenario.check_sequence(&sequence)?;
     let mode = if args.asynchronous {
         ProjectionMode::Asynchronous
     } else {
         ProjectionMode::Synchronous
     };
+    // --model may serve the order alone; then the policy is not told about it.
+    let ordered_only = args.visit.is_some() && !args.policy.needs_model();
     let policy = super::policy::build(
         &args.policy,
-        args.model.as_deref(),
+        args.model.as_deref().filter(|_| !ordered_only),
         &scenario,
         args.seed.seed,
         mode,
