@@ -71,7 +71,12 @@ pub fn run(args: ErrandsArgs) -> anyhow::Result<()> {
                 .iter()
                 .map(|r| format!("{} {:.1} s", r.order, r.seconds))
                 .collect();
-            eprintln!("round {:>3} ({n}/{}): {}", runs[0].round, args.rounds, times.join(", "));
+            eprintln!(
+                "round {:>3} ({n}/{}): {}",
+                runs[0].round,
+                args.rounds,
+                times.join(", ")
+            );
         })
     })?;
     write_file(&args.output.out.join("rounds.csv"), rounds_csv(&report))?;
@@ -148,7 +153,10 @@ pub fn visit_sequence(
         .enumerate()
         .find(|(i, s)| stops[..*i].contains(s))
     {
-        bail!("--visit lists goal `{}` twice", scenario.goals[stops[i]].name);
+        bail!(
+            "--visit lists goal `{}` twice",
+            scenario.goals[stops[i]].name
+        );
     }
     let model = match (order, model) {
         (Order::Projected, None) => bail!(
