@@ -120,8 +120,12 @@ fn table(r: &CompareReport) -> String {
     for v in &r.versus_projected {
         let _ = writeln!(
             s,
-            "{} − projected: {:+.2} s per round, randomized paired t-test p = {:.4} (one-sided, {} slower: {:.4})",
-            v.order, v.mean_diff, v.test.p_two, v.order, v.test.p_greater
+            "{} − projected: {:+.2} s per round, randomized paired t-test p = {} (one-sided, {} slower: {})",
+            v.order,
+            v.mean_diff,
+            p_value(v.test.p_two),
+            v.order,
+            p_value(v.test.p_greater)
         );
     }
     let _ = writeln!(
@@ -130,6 +134,15 @@ fn table(r: &CompareReport) -> String {
         r.projections_per_matrix, r.matrix_millis
     );
     s
+}
+
+/// Four decimals, or scientific when smaller (exact tests reach 2^-n).
+fn p_value(p: f64) -> String {
+    if p >= 1e-4 {
+        format!("{p:.4}")
+    } else {
+        format!("{p:.2e}")
+    }
 }
 
 /// `appeal run --visit A,B,C --order O`: the goal sequence to drive (start first).
