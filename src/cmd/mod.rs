@@ -5,6 +5,7 @@ use clap::{Parser, Subcommand};
 mod collect;
 mod common;
 mod drive;
+mod errands;
 mod experiment;
 mod learn;
 mod log;
@@ -63,6 +64,9 @@ pub enum Command {
     /// Serve the simulated robot on a web page (the deliberation layer): add navigation tasks by
     /// clicking the map, watch the plan, the projection and the robot live.
     Serve(serve::ServeArgs),
+    /// Order delivery rounds as given, by nearest neighbour or by projected time; drive each
+    /// order on the simulator and test the differences.
+    Errands(errands::ErrandsArgs),
     /// Measure reliability: many random navigation tasks on generated offices with boxes and
     /// people; failures by reason, each with a command that reproduces it.
     Stress(stress::StressArgs),
@@ -87,5 +91,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Stress(args) => stress::run(args),
         Command::Log(args) => log::run(args),
         Command::Replay(args) => replay::run(args),
+        Command::Errands(args) => errands::run(args),
     }
 }
