@@ -111,10 +111,12 @@ pub struct ExpansionRecord {
 /// The navigation domain for one MDPgoto task, borrowed for one call of the HTN executor.
 pub(crate) struct NavDomain<'a> {
     pub world: &'a World,
-    pub policy: &'a Policy,
+    /// The MDP navigation policy of the task's goal.
+    pub nav_policy: &'a Policy,
     pub pose: Pose2,
     pub speed: f64,
-    pub expansion_policy: &'a mut dyn ExpansionPolicy,
+    /// Chooses which of MDPgoto's expansions comes first.
+    pub expansion: &'a mut dyn ExpansionPolicy,
     /// Per MDPgoto node, the order of its expansions (fixed by the policy at attempt 0).
     pub orders: &'a mut HashMap<NodeId, Vec<usize>>,
     /// The latest MDPgoto expansion.
@@ -139,22 +141,16 @@ impl NavDomain<'_> {
         if here.distance(goal) <= config.goal_tolerance {
             return Method::new("arrived", Vec::new()).into();
         }
-        let path = match self.policy.path_from_standing(here, STANDING_SNAP) {
+        let path = match self.nav_policy.path_from_standing(here, STANDING_SNAP) {
             Ok(p) => p,
             Err(_) => return Expansion::Fail(Failure::NoPath),
         };
-        let cands = candidates(
-            &config.expansions,
-            config.approach_precision,
-            config.goal_tolerance,
-            &path,
-            goal,
-        );
+        let cands = candidates(config, &path, goal);
         let mut choice = None;
         if attempt == 0 {
             let situation = Situation {
                 world: self.world,
-                policy: self.policy,
+                nav_policy: self.nav_policy,
                 goal,
                 pose: self.pose,
                 speed: self.speed,
@@ -162,7 +158,7 @@ impl NavDomain<'_> {
                 candidates: &cands,
                 now: ctx.now,
             };
-            let c = self.expansion_policy.choose(&situation);
+            let c = self.expansion.choose(&situation);
             let first = c.index.min(cands.len() - 1);
             self.orders
                 .insert(ctx.id, attempt_order(first, cands.len()));
@@ -205,7 +201,7 @@ impl NavDomain<'_> {
     /// Whether the policy's path from the robot still passes within [`OFF_THE_WAY`] of `target`.
     fn on_the_way(&self, target: Vec2) -> bool {
         let Ok(path) = self
-            .policy
+            .nav_policy
             .path_from_standing(self.pose.position(), STANDING_SNAP)
         else {
             return false;
@@ -218,9 +214,8 @@ impl NavDomain<'_> {
 
 /// How far (m) the robot's position may be from a cell the policy can plan from when it lies in
 /// an obstacle cell of the policy: one seen there before and not yet cleared from this policy
-/// (see [`Policy::path_from_standing`](appeal_mdp::Policy::path_from_standing)). Found with
-/// `appeal stress`: a person standing by the goal kept every recomputed policy from being adopted
-/// and the old one had the robot's own cell occupied — the task failed with no path.
+/// (see [`Policy::path_from_standing`](appeal_mdp::Policy::path_from_standing)). Regression:
+/// `a_robot_in_a_stale_obstacle_cell_still_plans` (appeal-lab's `stress_regressions`).
 const STANDING_SNAP: f64 = 0.5;
 
 /// An ApproachPoint target farther than this from the policy's path (m) is off the way.

@@ -3,7 +3,7 @@
 //! blocks the control loop, and the synchronous mode is deterministic.
 
 use appeal_agent::domain::ExpansionRecord;
-use appeal_agent::projection::{ProjectionParams, ProjectionProblem, project};
+use appeal_agent::projection::{ProjectionConfig, ProjectionProblem, project};
 use appeal_agent::{
     AgentConfig, CostModel, ExecEvent, Executive, ExpansionPolicy, Features, Flow, NavigationTask,
     ProjectionMode, ProjectionPolicy, TaskOutcome, World, run,
@@ -66,9 +66,9 @@ fn problem<'a>(
         goal: path.end().unwrap(),
         s0: 0.0,
         theta0: 0.0,
-        params: ProjectionParams {
+        config: ProjectionConfig {
             horizon,
-            ..ProjectionParams::default()
+            ..ProjectionConfig::default()
         },
     }
 }
@@ -181,7 +181,8 @@ fn mission(o: &Office, policy: Box<dyn ExpansionPolicy>, seed: u64) -> Vec<ExecE
         Arc::clone(&o.world),
         o.world.localizer(start, seed).unwrap(),
         policy,
-    );
+    )
+    .unwrap();
     for (i, g) in [5usize, 2].iter().enumerate() {
         exec.push(NavigationTask {
             id: i as u64,
@@ -207,17 +208,22 @@ fn analytic() -> Arc<dyn CostModel> {
     Arc::new(appeal_agent::AnalyticModel::default())
 }
 
-#[test]
-fn the_first_action_of_the_projection_is_what_executes() {
-    let o = office();
+/// PROJ with the analytic model, synchronous.
+fn synchronous_proj(o: &Office) -> Box<dyn ExpansionPolicy> {
     let policy = ProjectionPolicy::new(
         analytic(),
-        ProjectionParams::default(),
+        ProjectionConfig::default(),
         ProjectionMode::Synchronous,
         &o.world,
     )
     .unwrap();
-    let events = mission(&o, Box::new(policy), 3);
+    Box::new(policy)
+}
+
+#[test]
+fn the_first_action_of_the_projection_is_what_executes() {
+    let o = office();
+    let events = mission(&o, synchronous_proj(&o), 3);
     let decisions: Vec<&ExpansionRecord> = events
         .iter()
         .filter_map(|e| match e {
@@ -234,7 +240,10 @@ fn the_first_action_of_the_projection_is_what_executes() {
             .projection
             .as_ref()
             .expect("projected");
-        assert_eq!(d.candidates[p.sequence[0]].distance, d.chosen.distance);
+        // The ApproachPoint executed is the one projection scored first: the same target,
+        // precision and end point P, to the bit.
+        assert_eq!(d.candidates[p.sequence[0]], d.chosen);
+        assert_eq!(Some(p.waypoints[0]), d.path.point_at(d.chosen.s_end));
     }
     let done = events
         .iter()
@@ -247,14 +256,7 @@ fn the_first_action_of_the_projection_is_what_executes() {
 fn synchronous_projection_is_deterministic() {
     let o = office();
     let durations = |seed| {
-        let policy = ProjectionPolicy::new(
-            analytic(),
-            ProjectionParams::default(),
-            ProjectionMode::Synchronous,
-            &o.world,
-        )
-        .unwrap();
-        mission(&o, Box::new(policy), seed)
+        mission(&o, synchronous_proj(&o), seed)
             .iter()
             .filter_map(|e| match e {
                 ExecEvent::ApproachFinished(a) => {
@@ -293,7 +295,7 @@ fn asynchronous_projection_never_blocks_the_control_loop() {
     });
     let policy = ProjectionPolicy::new(
         model,
-        ProjectionParams::default(),
+        ProjectionConfig::default(),
         ProjectionMode::Asynchronous,
         &o.world,
     )

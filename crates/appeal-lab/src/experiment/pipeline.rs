@@ -15,9 +15,11 @@
 //! fails more than `stats.max_failure_rate` of its tasks, or fewer than 2 pairs are left, the
 //! comparison is withheld altogether ([`Comparison::withheld`]).
 
+use super::checkpoint::{CheckpointError, NoStore, Shard, UnitStore};
 use super::config::ExperimentConfig;
-use crate::collect::{CollectOptions, collect, dataset, derive_seed};
-use crate::mission::{MissionError, MissionOptions, MissionResult, run_mission};
+use super::record::RunRecord;
+use crate::collect::{CollectOptions, collect_with, dataset, derive_seed};
+use crate::mission::{MissionError, MissionOptions, run_mission};
 use crate::scenario::{Scenario, ScenarioError};
 use crate::stats::{
     Better, Bootstrap, Interval, PairwiseTable, RandomizedConfig, StatsError, improvement_percent,
@@ -57,6 +59,8 @@ pub enum ExperimentError {
     TooFewGoals(usize),
     #[error("data collection produced {0} examples; too few to learn from")]
     TooFewExamples(usize),
+    #[error("checkpoint: {0}")]
+    Checkpoint(#[from] CheckpointError),
 }
 
 impl From<ScenarioError> for ExperimentError {
@@ -109,8 +113,11 @@ pub struct LearnedCost {
     pub tree: ModelTree,
     /// Where it came from: "learned from N examples" or the file given.
     pub origin: String,
-    /// Accuracy on the held-out examples (none when the model was given).
+    /// Accuracy on the held-out episodes' examples (none when the model was given).
     pub test: Option<Metrics>,
+    /// Accuracy of a tree fitted the same way on a split by row, on as many held-out rows:
+    /// optimistic, since rows of one episode are then on both sides (for comparison only).
+    pub test_rows: Option<Metrics>,
     pub train: Option<Metrics>,
 }
 
@@ -119,7 +126,7 @@ pub struct EvalRun {
     pub method: PolicySpec,
     pub run: usize,
     pub seed: u64,
-    pub result: MissionResult,
+    pub result: RunRecord,
 }
 
 /// The summary of one method.
@@ -155,6 +162,8 @@ pub struct ExperimentResult {
     /// The tour as goal indices (the robot returns to the first).
     pub tour: Vec<usize>,
     pub examples: Vec<ApproachRecord>,
+    /// The episode of each example (as [`crate::collect::Collection::episodes_of`]).
+    pub episodes_of: Vec<u64>,
     pub model: LearnedCost,
     /// Evaluation runs in (method, run) order.
     pub runs: Vec<EvalRun>,
@@ -227,7 +236,10 @@ pub fn experiment_scenario(config: &ExperimentConfig) -> Result<Scenario, Experi
 fn scenario_in(config: &ExperimentConfig, world: &WorldFile) -> Result<Scenario, ExperimentError> {
     let mut sim = SimConfig::default();
     world.apply_to(&mut sim);
-    let agent = AgentConfig::default();
+    let agent = match &config.scenario.agent {
+        Some(path) => crate::scenario::load_agent_config(path)?,
+        None => AgentConfig::default(),
+    };
     let scenario = match (&config.scenario.map, &config.scenario.goals) {
         (Some(map), Some(goals)) => Scenario::from_files(map, goals, sim, agent)?,
         _ => Scenario::generated(config.scenario.office_seed, sim, agent)?,
@@ -267,10 +279,24 @@ pub fn tour(config: &ExperimentConfig, scenario: &Scenario) -> Result<Vec<usize>
 
 /// Runs an experiment.
 pub fn run_experiment(
-    mut config: ExperimentConfig,
+    config: ExperimentConfig,
     overrides: Overrides,
     progress: &dyn Progress,
 ) -> Result<ExperimentResult, ExperimentError> {
+    let result = run_experiment_in(config, overrides, progress, &NoStore, None)?;
+    Ok(result.expect("an experiment without a shard has every run"))
+}
+
+/// Runs an experiment with its finished units kept in (and taken from) `store`. With a `shard`
+/// only that shard's evaluation runs are driven (collection and learning are whole: see
+/// [`checkpoint`](super::checkpoint)) and there is no result: the merge of the shards makes it.
+pub fn run_experiment_in(
+    mut config: ExperimentConfig,
+    overrides: Overrides,
+    progress: &dyn Progress,
+    store: &dyn UnitStore,
+    shard: Option<Shard>,
+) -> Result<Option<ExperimentResult>, ExperimentError> {
     if let Some(seed) = overrides.seed {
         config.seed = seed;
     }
@@ -281,19 +307,21 @@ pub fn run_experiment(
     scenario.check_sequence(&closed)?;
 
     // 1. Training data and 2. the cost model.
-    let (examples, model) = match overrides.model {
+    let (examples, episodes_of, model) = match overrides.model {
         Some((tree, origin)) => (
+            Vec::new(),
             Vec::new(),
             LearnedCost {
                 tree,
                 origin,
                 test: None,
+                test_rows: None,
                 train: None,
             },
         ),
         None => {
             let opts = CollectOptions {
-                examples: config.collect.examples,
+                examples: config.collected_examples(),
                 seed: derive_seed(config.seed, 1),
                 tasks_per_episode: config.collect.tasks_per_episode,
                 goals: tour.clone(),
@@ -305,25 +333,34 @@ pub fn run_experiment(
                 None => None,
             };
             progress.stage(Stage::Collect, opts.examples as u64);
-            let collection = collect(simulator.as_ref().unwrap_or(&scenario), &opts, |n| {
-                progress.set(n as u64)
-            })?;
+            let collection = collect_with(
+                simulator.as_ref().unwrap_or(&scenario),
+                &opts,
+                |n| progress.set(n as u64),
+                |e| store.episode(e).map_err(ExperimentError::from),
+                |e, out| store.save_episode(e, out).map_err(ExperimentError::from),
+            )?;
             if collection.examples.len() < 10 {
                 return Err(ExperimentError::TooFewExamples(collection.examples.len()));
             }
             progress.stage(Stage::Learn, 1);
-            let model = learn(&config, &collection.examples)?;
+            let model = learn(&config, &collection.examples, &collection.episodes_of)?;
             progress.set(1);
-            (collection.examples, model)
+            (collection.examples, collection.episodes_of, model)
         }
     };
+    store.model(&model.tree.to_json())?;
     let cost: Arc<dyn CostModel> =
         Arc::new(LearnedModel::from_tree(model.tree.clone(), &model.origin)?);
 
-    // 3. Evaluation: every method drives the closed tour `runs` times.
+    // 3. Evaluation: every method drives the closed tour `runs` times (a shard: its share).
     let jobs: Vec<(usize, usize)> = (0..config.evaluate.methods.len())
         .flat_map(|m| (0..config.evaluate.runs).map(move |r| (m, r)))
+        .enumerate()
+        .filter(|(i, _)| shard.is_none_or(|s| s.owns(*i)))
+        .map(|(_, job)| job)
         .collect();
+    let default_index = scenario.world.config().default_index();
     progress.stage(Stage::Evaluate, jobs.len() as u64);
     let done = std::sync::atomic::AtomicU64::new(0);
     let options = MissionOptions {
@@ -335,6 +372,19 @@ pub fn run_experiment(
         .map(|&(m, r)| {
             let method = config.evaluate.methods[m];
             let seed = derive_seed(config.seed, 1000 + r as u64);
+            let done_unit = |result| {
+                let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+                progress.set(n);
+                Ok(EvalRun {
+                    method,
+                    run: r,
+                    seed,
+                    result,
+                })
+            };
+            if let Some(kept) = store.run(m, r)? {
+                return done_unit(kept);
+            }
             let policy = method
                 .build(
                     &scenario.world,
@@ -344,58 +394,65 @@ pub fn run_experiment(
                 )
                 .map_err(|source| ExperimentError::Policy { method, source })?;
             let result = run_mission(&scenario, &closed, policy, seed, &options, |_| {})?;
-            let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-            progress.set(n);
-            Ok(EvalRun {
-                method,
-                run: r,
-                seed,
-                result,
-            })
+            let record = RunRecord::of(&result, default_index);
+            store.save_run(m, r, &record)?;
+            done_unit(record)
         })
         .collect();
     let runs: Vec<EvalRun> = runs.into_iter().collect::<Result<_, _>>()?;
+    if shard.is_some() {
+        return Ok(None);
+    }
 
     // 4. Statistics.
     progress.stage(Stage::Statistics, 1);
     let (summaries, comparison, table) = statistics(&config, &runs, tour.len())?;
     progress.set(1);
-    Ok(ExperimentResult {
+    Ok(Some(ExperimentResult {
         config,
         scenario,
         tour,
         examples,
+        episodes_of,
         model,
         runs,
         summaries,
         comparison,
         table,
-    })
+    }))
 }
 
-/// Learns the cost model from the examples, holding out a test set.
+/// Learns the cost model from the examples, holding out whole episodes (`episodes_of`, one per
+/// example) as the test set; a second tree fitted on a split by row gives the optimistic
+/// figure that split would report, for comparison.
 pub fn learn(
     config: &ExperimentConfig,
     examples: &[ApproachRecord],
+    episodes_of: &[u64],
 ) -> Result<LearnedCost, ExperimentError> {
     let data = dataset(examples)?;
     let split_seed = derive_seed(config.seed, 2);
-    let split = data.split(split_seed, 0.0, config.learn.test_fraction)?;
-    let tree = config
-        .model_params()
-        .seed(split_seed)
-        .fit(&split.train)?
-        .with_target_unit(Some("s".into()));
-    let train = tree.evaluate(&split.train, "training examples")?;
-    let test = if split.test.is_empty() {
-        None
+    let groups: Vec<f64> = episodes_of.iter().map(|&e| e as f64).collect();
+    let (train_set, test_set) =
+        data.split_groups(&groups, split_seed, config.learn.test_fraction)?;
+    let params = config.model_params().seed(split_seed);
+    let tree = params.fit(&train_set)?.with_target_unit(Some("s".into()));
+    let train = tree.evaluate(&train_set, "training examples")?;
+    let (test, test_rows) = if test_set.is_empty() {
+        (None, None)
     } else {
-        Some(tree.evaluate(&split.test, "held-out examples")?)
+        let rows = data.split(split_seed, 0.0, test_set.len() as f64 / data.len() as f64)?;
+        let by_row = params.fit(&rows.train)?;
+        (
+            Some(tree.evaluate(&test_set, "held-out episodes")?),
+            Some(by_row.evaluate(&rows.test, "held-out rows")?),
+        )
     };
     Ok(LearnedCost {
         tree,
-        origin: format!("learned from {} examples", split.train.len()),
+        origin: format!("learned from {} examples", train_set.len()),
         test,
+        test_rows,
         train: Some(train),
     })
 }
@@ -589,7 +646,7 @@ fn statistics(
                     .flat_map(|r| &r.result.reports)
                     .map(|t| t.recoveries)
                     .sum(),
-                approaches: mine.iter().map(|r| r.result.approaches.len()).sum(),
+                approaches: mine.iter().map(|r| r.result.approaches).sum(),
             })
         })
         .collect::<Result<Vec<_>, StatsError>>()?;
