@@ -15,9 +15,11 @@ mod map_variant;
 mod model;
 mod plan;
 mod policy;
+mod robot;
 mod run;
 mod serve;
 mod stress;
+mod zenoh_args;
 
 /// APPEAL: a mobile robot that navigates faster because it projects its own plans.
 ///
@@ -59,6 +61,9 @@ pub enum Command {
     /// Serve the simulated robot on a web page (the deliberation layer): add navigation tasks by
     /// clicking the map, watch the plan, the projection and the robot live.
     Serve(serve::ServeArgs),
+    /// The simulated robot as a ROS 2 robot on zenoh (`robot serve`), for `run --robot zenoh`
+    /// and ROS 2 tools.
+    Robot(robot::RobotArgs),
     /// Measure reliability: many random navigation tasks on generated offices with boxes and
     /// people; failures by reason, each with a command that reproduces it.
     Stress(stress::StressArgs),
@@ -77,5 +82,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Plan(args) => plan::run(args),
         Command::Serve(args) => serve::run(args),
         Command::Stress(args) => stress::run(args),
+        Command::Robot(args) => robot::run(args),
     }
 }

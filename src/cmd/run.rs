@@ -3,9 +3,12 @@
 use super::common::{
     OutputArgs, ScenarioArgs, SeedArg, parse_sequence, prepare_out_dir, write_file,
 };
+use super::zenoh_args::{DEFAULT_ENDPOINT, ZenohArgs, interrupt_flag};
 use appeal_agent::{PolicySpec, PolicyStats, ProjectionMode, TaskReport};
+use appeal_lab::mission::localizer_seed;
 use appeal_lab::pictures::save_mission_picture;
-use appeal_lab::{MissionOptions, run_mission};
+use appeal_lab::{MissionOptions, drive_mission, run_mission};
+use appeal_zenoh::{RobotOptions, ZenohRobot};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 use std::io::Write;
@@ -42,6 +45,25 @@ pub struct RunArgs {
     pub seed: SeedArg,
     #[command(flatten)]
     pub output: OutputArgs,
+    /// The robot: the in-process simulator, or a ROS 2 robot over zenoh (`appeal robot serve`,
+    /// or a real one behind zenoh-bridge-ros2dds) standing where the simulator's would start
+    /// (at the first goal, facing the way to the second).
+    #[arg(long, value_enum, default_value_t = RobotKind::Sim)]
+    pub robot: RobotKind,
+    #[command(flatten)]
+    pub zenoh: ZenohArgs,
+    /// With --robot zenoh: the robot steps once per cmd_vel (`appeal robot serve --lockstep`).
+    #[arg(long)]
+    pub lockstep: bool,
+    /// With --robot zenoh: wall-clock seconds without news after which the robot is gone.
+    #[arg(long, default_value_t = 2.0, value_name = "S")]
+    pub robot_timeout: f64,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum RobotKind {
+    Sim,
+    Zenoh,
 }
 
 const FILES: [&str; 5] = [
@@ -120,23 +142,41 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
             .progress_chars("=> "),
     );
     bar.set_prefix(args.policy.to_string());
-    let result = run_mission(
-        &scenario,
-        &sequence,
-        policy,
-        args.seed.seed,
-        &MissionOptions::default(),
-        |r| {
-            bar.println(format!(
-                "{:>12}  {:>7.1} s  {:>3} ApproachPoints  {}",
-                r.name,
-                r.seconds,
-                r.approaches,
-                r.outcome.label()
-            ));
-            bar.inc(1);
-        },
-    )?;
+    let on_task = |r: &TaskReport| {
+        bar.println(format!(
+            "{:>12}  {:>7.1} s  {:>3} ApproachPoints  {}",
+            r.name,
+            r.seconds,
+            r.approaches,
+            r.outcome.label()
+        ));
+        bar.inc(1);
+    };
+    let seed = args.seed.seed;
+    let options = MissionOptions::default();
+    let result = match args.robot {
+        RobotKind::Sim => run_mission(&scenario, &sequence, policy, seed, &options, on_task)?,
+        RobotKind::Zenoh => {
+            if !(args.robot_timeout.is_finite() && args.robot_timeout > 0.0) {
+                anyhow::bail!("--robot-timeout must be a positive number of seconds");
+            }
+            let session = args.zenoh.session(None, Some(DEFAULT_ENDPOINT)).open()?;
+            let robot_options = RobotOptions {
+                lockstep: args.lockstep,
+                timeout: std::time::Duration::from_secs_f64(args.robot_timeout),
+                ..RobotOptions::default()
+            };
+            let mut robot = ZenohRobot::connect(session, args.zenoh.keys()?, robot_options)?
+                .with_interrupt(interrupt_flag()?);
+            // The execution layer is told where the robot stands, as a real robot's initial pose.
+            let start = scenario.start_pose(sequence[0], sequence[1]);
+            let exec = scenario.executive(start, policy, localizer_seed(seed))?;
+            let estimate = |_: &ZenohRobot, s: &appeal_agent::StepView<'_>| s.estimate;
+            drive_mission(
+                &scenario, &mut robot, exec, &sequence, &options, estimate, on_task,
+            )?
+        }
+    };
     bar.finish_and_clear();
 
     let summary = Summary {
