@@ -19,10 +19,12 @@ mod plan;
 mod policy;
 mod record;
 mod replay;
+mod robot;
 mod run;
 mod serve;
 mod stress;
 mod stress_faults;
+mod zenoh_args;
 
 /// APPEAL: a mobile robot that navigates faster because it projects its own plans.
 ///
@@ -67,6 +69,9 @@ pub enum Command {
     /// Order delivery rounds as given, by nearest neighbour or by projected time; drive each
     /// order on the simulator and test the differences.
     Errands(errands::ErrandsArgs),
+    /// The simulated robot as a ROS 2 robot on zenoh (`robot serve`), for `run --robot zenoh`
+    /// and ROS 2 tools.
+    Robot(robot::RobotArgs),
     /// Measure reliability: many random navigation tasks on generated offices with boxes and
     /// people; failures by reason, each with a command that reproduces it.
     Stress(stress::StressArgs),
@@ -92,5 +97,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Log(args) => log::run(args),
         Command::Replay(args) => replay::run(args),
         Command::Errands(args) => errands::run(args),
+        Command::Robot(args) => robot::run(args),
     }
 }

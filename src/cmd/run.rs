@@ -3,10 +3,13 @@
 use super::common::{
     OutputArgs, ScenarioArgs, SeedArg, parse_sequence, prepare_out_dir, write_file,
 };
+use super::zenoh_args::{DEFAULT_ENDPOINT, ZenohArgs, interrupt_flag};
 use appeal_agent::{PolicySpec, PolicyStats, ProjectionMode, TaskReport};
 use appeal_lab::faults::{FaultsFile, schedule};
+use appeal_lab::mission::localizer_seed;
 use appeal_lab::pictures::save_mission_picture;
-use appeal_lab::{MissionOptions, run_mission_observed};
+use appeal_lab::{MissionOptions, drive_mission_observed, run_mission_observed};
+use appeal_zenoh::{RobotOptions, ZenohRobot};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 use std::io::Write;
@@ -64,6 +67,25 @@ pub struct RunArgs {
     /// Which of the file's fault kinds (e.g. kidnap), or `mixed`.
     #[arg(long, value_name = "KIND", requires = "faults")]
     pub fault: Option<String>,
+    /// The robot: the in-process simulator, or a ROS 2 robot over zenoh (`appeal robot serve`,
+    /// or a real one behind zenoh-bridge-ros2dds) standing where the simulator's would start
+    /// (at the first goal, facing the way to the second).
+    #[arg(long, value_enum, default_value_t = RobotKind::Sim)]
+    pub robot: RobotKind,
+    #[command(flatten)]
+    pub zenoh: ZenohArgs,
+    /// With --robot zenoh: the robot steps once per cmd_vel (`appeal robot serve --lockstep`).
+    #[arg(long)]
+    pub lockstep: bool,
+    /// With --robot zenoh: wall-clock seconds without news after which the robot is gone.
+    #[arg(long, default_value_t = 2.0, value_name = "S")]
+    pub robot_timeout: f64,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum RobotKind {
+    Sim,
+    Zenoh,
 }
 
 const FILES: [&str; 5] = [
@@ -172,37 +194,82 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
             .progress_chars("=> "),
     );
     bar.set_prefix(args.policy.to_string());
-    let faults = match (&args.faults, &args.fault) {
-        (Some(path), Some(kind)) => {
-            let file = FaultsFile::load(path)?;
-            let mix = file.mix(kind)?;
-            schedule(&file, mix, &scenario, &sequence, args.seed.seed)
-        }
-        _ => Vec::new(),
+    let on_task = |r: &TaskReport| {
+        bar.println(format!(
+            "{:>12}  {:>7.1} s  {:>3} ApproachPoints  {}",
+            r.name,
+            r.seconds,
+            r.approaches,
+            r.outcome.label()
+        ));
+        bar.inc(1);
     };
-    let result = run_mission_observed(
-        &scenario,
-        &sequence,
-        policy,
-        args.seed.seed,
-        &MissionOptions::default(),
-        faults,
-        |r| {
-            bar.println(format!(
-                "{:>12}  {:>7.1} s  {:>3} ApproachPoints  {}",
-                r.name,
-                r.seconds,
-                r.approaches,
-                r.outcome.label()
-            ));
-            bar.inc(1);
-        },
-        |robot, step| {
-            if let Some(r) = &mut recorder {
-                r.step(Some(robot.true_pose()), step);
+    let seed = args.seed.seed;
+    let options = MissionOptions::default();
+    let result = match args.robot {
+        RobotKind::Sim => {
+            let faults = match (&args.faults, &args.fault) {
+                (Some(path), Some(kind)) => {
+                    let file = FaultsFile::load(path)?;
+                    let mix = file.mix(kind)?;
+                    schedule(&file, mix, &scenario, &sequence, seed)
+                }
+                _ => Vec::new(),
+            };
+            run_mission_observed(
+                &scenario,
+                &sequence,
+                policy,
+                seed,
+                &options,
+                faults,
+                on_task,
+                |robot, step| {
+                    if let Some(r) = &mut recorder {
+                        r.step(Some(robot.true_pose()), step);
+                    }
+                },
+            )?
+        }
+        RobotKind::Zenoh => {
+            if args.faults.is_some() {
+                anyhow::bail!(
+                    "--faults injects faults into appeal's simulator; with --robot zenoh the robot is \
+                     another process (give the faults to `appeal robot serve`'s world instead)"
+                );
             }
-        },
-    )?;
+            if !(args.robot_timeout.is_finite() && args.robot_timeout > 0.0) {
+                anyhow::bail!("--robot-timeout must be a positive number of seconds");
+            }
+            let session = args.zenoh.session(None, Some(DEFAULT_ENDPOINT)).open()?;
+            let robot_options = RobotOptions {
+                lockstep: args.lockstep,
+                timeout: std::time::Duration::from_secs_f64(args.robot_timeout),
+                ..RobotOptions::default()
+            };
+            let mut robot = ZenohRobot::connect(session, args.zenoh.keys()?, robot_options)?
+                .with_interrupt(interrupt_flag()?);
+            // The execution layer is told where the robot stands, as a real robot's initial pose.
+            let start = scenario.start_pose(sequence[0], sequence[1]);
+            let exec = scenario.executive(start, policy, localizer_seed(seed))?;
+            let estimate = |_: &ZenohRobot, s: &appeal_agent::StepView<'_>| s.estimate;
+            drive_mission_observed(
+                &scenario,
+                &mut robot,
+                exec,
+                &sequence,
+                &options,
+                estimate,
+                on_task,
+                |_, step| {
+                    // No ground truth on a real robot: the recording has the estimate only.
+                    if let Some(r) = &mut recorder {
+                        r.step(None, step);
+                    }
+                },
+            )?
+        }
+    };
     bar.finish_and_clear();
     for f in &result.faults {
         let end = f.ended.map_or("on".to_owned(), |e| format!("{e:.1} s"));
