@@ -6,7 +6,7 @@ use crate::projection::ProjectionConfig;
 use crate::world_model::WorldModelConfig;
 use appeal_behaviour::BehaviourConfig;
 use appeal_map::SegmentationParams;
-use appeal_mdp::CostMapParams;
+use appeal_mdp::{CostMapParams, PolicySolver};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -44,6 +44,11 @@ pub struct AgentConfig {
     /// The MDP planner's cost map (robot radius, clearance preference). The radius it plans with
     /// is at least [`planning_radius`](Self::planning_radius): what the dynamic window drives.
     pub costmap: CostMapParams,
+    /// How MDPgoto computes its navigation policy: `solver = "shortest"` (default: deterministic
+    /// moves, Dijkstra) or `solver = "value-iteration"` with its motion uncertainty (`slip`, the
+    /// chance a move ends 45° off) and `epsilon`, `max_sweeps`, `warm_start`. Slip changes paths
+    /// near walls and in narrow doors (see [`PolicySolver`]).
+    pub planner: PolicySolver,
     /// The passage segmentation the path features count cells of.
     pub segmentation: SegmentationParams,
     /// The behaviour layer (dynamic window, local planning, elementary tasks).
@@ -71,6 +76,7 @@ impl Default for AgentConfig {
             task_time_base: 60.0,
             task_time_per_metre: 5.0,
             costmap: CostMapParams::default(),
+            planner: PolicySolver::default(),
             segmentation: SegmentationParams::default(),
             behaviour: BehaviourConfig::default(),
             localization: LocalizationConfig::default(),
@@ -91,6 +97,8 @@ pub enum ConfigError {
     },
     #[error("agent config field `costmap`: {0}")]
     CostMap(#[source] appeal_mdp::ConfigError),
+    #[error("agent config field `planner`: {0}")]
+    Planner(#[source] appeal_mdp::ConfigError),
     #[error("agent config field `segmentation`: {0}")]
     Segmentation(#[source] appeal_map::SegmentationParamsError),
     #[error("agent config field `behaviour`: {0}")]
@@ -173,6 +181,7 @@ impl AgentConfig {
             ));
         }
         self.costmap.validate().map_err(ConfigError::CostMap)?;
+        self.planner.validate().map_err(ConfigError::Planner)?;
         self.segmentation
             .validate()
             .map_err(ConfigError::Segmentation)?;
@@ -275,5 +284,34 @@ mod tests {
         assert!(e.contains("projection.horizon"), "{e}");
         let c: AgentConfig = serde_json::from_str(r#"{"coded": {"mid": -1.0}}"#).unwrap();
         assert!(c.validate().unwrap_err().to_string().contains("coded.mid"));
+    }
+
+    #[test]
+    fn planner_section_is_read_and_checked() {
+        let c: AgentConfig = toml::from_str("").unwrap();
+        assert_eq!(c.planner, PolicySolver::ShortestPath);
+        let c: AgentConfig = toml::from_str("[planner]\nsolver = \"shortest\"").unwrap();
+        assert_eq!(c.planner, PolicySolver::ShortestPath);
+        let c: AgentConfig =
+            toml::from_str("[planner]\nsolver = \"value-iteration\"\nslip = 0.3").unwrap();
+        let PolicySolver::ValueIteration(p) = c.planner else {
+            panic!("{:?}", c.planner)
+        };
+        assert_eq!(p.slip, 0.3);
+        assert_eq!(
+            p.max_sweeps,
+            appeal_mdp::ValueIterationParams::default().max_sweeps
+        );
+        c.validate().unwrap();
+        let c: AgentConfig =
+            toml::from_str("[planner]\nsolver = \"value-iteration\"\nslip = 1.5").unwrap();
+        let e = c.validate().unwrap_err().to_string();
+        assert!(e.contains("planner") && e.contains("slip"), "{e}");
+        let e =
+            toml::from_str::<AgentConfig>("[planner]\nsolver = \"value-iteration\"\nslipp = 0.1")
+                .unwrap_err()
+                .to_string();
+        assert!(e.contains("slipp"), "{e}");
+        assert!(toml::from_str::<AgentConfig>("[planner]\nsolver = \"astar\"").is_err());
     }
 }

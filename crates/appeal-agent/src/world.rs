@@ -56,8 +56,8 @@ impl World {
             segmentation,
             costmap: Arc::new(costmap),
             behaviour,
+            solver: config.planner,
             config,
-            solver: PolicySolver::default(),
             policies: Mutex::new(HashMap::new()),
         })
     }
@@ -137,5 +137,65 @@ impl World {
     fn lock(&self) -> std::sync::MutexGuard<'_, HashMap<Cell, Arc<Policy>>> {
         // A panic while holding the lock cannot leave the map inconsistent (inserts are atomic).
         self.policies.lock().unwrap_or_else(|e| e.into_inner())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use appeal_map::Occupancy;
+    use appeal_mdp::ValueIterationParams;
+
+    const RES: f64 = 0.05;
+
+    /// An 8 m × 5 m room split at x ≈ 4 m by a wall `thick` cells thick with a door `door` cells
+    /// wide on the straight line y = 2.5 m and a 1.5 m opening whose centre is `offset` cells
+    /// below it.
+    fn door_or_opening(door: usize, thick: usize, offset: usize) -> OccupancyGrid {
+        let (w, h) = (160, 100);
+        let mut g = OccupancyGrid::filled(w, h, RES, Pose2::IDENTITY, Occupancy::Free);
+        for y in 0..h {
+            for x in 0..w {
+                let border = x == 0 || y == 0 || x == w - 1 || y == h - 1;
+                let in_wall = (80 - thick / 2..80 + thick.div_ceil(2)).contains(&x);
+                let in_door = (50 - door / 2..50 + door.div_ceil(2)).contains(&y);
+                let in_opening = (50 - offset - 15..50 - offset + 15).contains(&y);
+                if border || (in_wall && !in_door && !in_opening) {
+                    g.set(Cell::new(x, y), Occupancy::Occupied);
+                }
+            }
+        }
+        g
+    }
+
+    /// Whether the path from the left room to the right crosses the wall in the door (not in
+    /// the opening), and whether the policy was solved with `solver`.
+    fn through_door(world: &World, solver: PolicySolver) -> bool {
+        let (start, goal) = (Vec2::new(2.0, 2.5), Vec2::new(6.0, 2.5));
+        let policy = world.policy(goal).unwrap();
+        assert_eq!(*policy.solver(), solver);
+        let path = policy.path_from(start).unwrap();
+        let crossings: Vec<_> = path.cells().iter().filter(|c| c.x == 80).collect();
+        assert!(!crossings.is_empty());
+        crossings.iter().all(|c| (41..59).contains(&c.y))
+    }
+
+    #[test]
+    fn the_planner_setting_reaches_the_policy_and_slip_avoids_the_door() {
+        // A 0.9 m door on the straight line and a 1.5 m opening 1.7 m below it: the deterministic
+        // planner squeezes through the door, value iteration with slip takes the opening, where
+        // a slipping move does not end against the door posts.
+        let g = door_or_opening(18, 4, 34);
+        let det = World::new(g.clone(), AgentConfig::default()).unwrap();
+        assert!(through_door(&det, PolicySolver::ShortestPath));
+        let vi = PolicySolver::ValueIteration(ValueIterationParams {
+            slip: 0.2,
+            ..Default::default()
+        });
+        let config: AgentConfig =
+            toml::from_str("[planner]\nsolver = \"value-iteration\"\nslip = 0.2\n").unwrap();
+        assert_eq!(config.planner, vi);
+        let slipping = World::new(g, config).unwrap();
+        assert!(!through_door(&slipping, vi));
     }
 }

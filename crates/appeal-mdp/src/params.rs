@@ -146,13 +146,24 @@ impl ValueIterationParams {
 /// step costs, the goal absorbing. With deterministic moves its exact solution is a
 /// shortest-path value function, which Dijkstra computes in one pass; with slipping moves it
 /// is the fixed point of the Bellman equation, which value iteration approaches.
+///
+/// The two differ where a slip costs: next to walls (a slip into a blocked cell wastes the step)
+/// and above all in doors and gaps one or two cells wider than the robot, whose cells have
+/// blocked neighbours on both sides. There value iteration prices every step at about
+/// `1/(1 − slip)` times its cost and prefers a wider passage when the detour costs less than
+/// that; in open space and in corridors wider than the preferred clearance the paths coincide.
+///
+/// As a config section: `solver = "shortest"` (default) or `solver = "value-iteration"` with the
+/// [`ValueIterationParams`] fields beside it.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
-#[serde(deny_unknown_fields, rename_all = "snake_case", tag = "solver")]
+#[serde(deny_unknown_fields, rename_all = "kebab-case", tag = "solver")]
 pub enum PolicySolver {
     /// Deterministic moves, exact: Dijkstra with a radix heap (the default).
     #[default]
+    #[serde(rename = "shortest", alias = "shortest-path", alias = "shortest_path")]
     ShortestPath,
     /// Slipping moves: Gauss–Seidel value iteration.
+    #[serde(alias = "value_iteration")]
     ValueIteration(ValueIterationParams),
 }
 
@@ -213,5 +224,9 @@ mod tests {
                 ..Default::default()
             })
         );
+        let s: PolicySolver = serde_json::from_str(r#"{"solver": "value-iteration"}"#).unwrap();
+        assert_eq!(s, PolicySolver::ValueIteration(Default::default()));
+        let s: PolicySolver = serde_json::from_str(r#"{"solver": "shortest"}"#).unwrap();
+        assert_eq!(s, PolicySolver::ShortestPath);
     }
 }
