@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use anyhow::{Context, bail};
 use appeal_map::distance::{DistanceField, Obstacles};
-use appeal_map::{MapFile, PassageClass, Segmentation, SegmentationParams, load_map};
+use appeal_map::{MapFile, PassageClass, Segmentation, SegmentationConfig, load_map};
 use appeal_viz::{
     ClearanceStyle, LegendEntry, MapPicture, Scale, clearance_layer, occupancy_layer,
     segmentation_layer, segmentation_legend, viridis,
@@ -48,7 +48,7 @@ pub enum MapCommand {
 /// Segmentation thresholds, shared by `info` and `render`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct SegmentationOpts {
-    /// A YAML file of segmentation parameters (keys of `SegmentationParams`: narrow_max_m,
+    /// A YAML file of segmentation parameters (keys of `SegmentationConfig`: narrow_max_m,
     /// passage_max_m, region_check, axis_angle_deg, axes); missing keys keep their defaults.
     #[arg(long, value_name = "FILE")]
     pub params: Option<PathBuf>,
@@ -61,16 +61,16 @@ pub struct SegmentationOpts {
 }
 
 impl SegmentationOpts {
-    fn resolve(&self) -> anyhow::Result<SegmentationParams> {
+    fn resolve(&self) -> anyhow::Result<SegmentationConfig> {
         let mut p = match &self.params {
             Some(path) => {
                 let text = std::fs::read_to_string(path).with_context(|| {
                     format!("cannot read segmentation parameters {}", path.display())
                 })?;
-                serde_norway::from_str::<SegmentationParams>(&text)
+                serde_norway::from_str::<SegmentationConfig>(&text)
                     .with_context(|| format!("bad segmentation parameters in {}", path.display()))?
             }
-            None => SegmentationParams::default(),
+            None => SegmentationConfig::default(),
         };
         if let Some(v) = self.narrow_max_m {
             p.narrow_max_m = v;
@@ -187,7 +187,7 @@ struct Info {
     main_axis_grid_deg: f64,
     /// Share of the boundary vote near the main axes (0: no walls, 1: perfectly rectilinear).
     main_axes_strength: f64,
-    segmentation: SegmentationParams,
+    segmentation: SegmentationConfig,
     classes: Vec<ClassInfo>,
     load_ms: f64,
     segmentation_ms: f64,

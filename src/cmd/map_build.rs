@@ -11,7 +11,7 @@ use std::time::Instant;
 
 use anyhow::{Context, bail};
 use appeal_core::{LaserScan, Pose2};
-use appeal_localization::{MappingParams, build_map, load_log};
+use appeal_localization::{MappingConfig, build_map, load_log};
 use appeal_map::{SaveOptions, save_map};
 
 /// Build an occupancy map from a CARMEN log with known (corrected) poses and write it as a
@@ -48,11 +48,11 @@ pub fn run(args: BuildArgs) -> anyhow::Result<()> {
             yaml.display()
         );
     }
-    let params = MappingParams {
+    let params = MappingConfig {
         resolution: args.resolution,
         max_range: args.max_range,
         clear_no_echo: args.clear_no_echo,
-        ..MappingParams::default()
+        ..MappingConfig::default()
     };
     params.validate().context("invalid mapping parameters")?;
     let t0 = Instant::now();

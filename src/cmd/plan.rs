@@ -19,7 +19,7 @@ use anyhow::{Context, bail};
 use appeal_core::Vec2;
 use appeal_map::load_map;
 use appeal_mdp::movingai::{Method, check_scenarios, parse_map, parse_scenarios};
-use appeal_mdp::{CostMap, CostMapParams, PolicySolver, ValueIterationParams};
+use appeal_mdp::{CostMap, CostMapConfig, PolicySolver, ValueIterationConfig};
 use appeal_viz::{Colour, Corner, LegendEntry, MapPicture, Stroke};
 use clap::ValueEnum;
 
@@ -36,13 +36,13 @@ pub struct PlanArgs {
     #[arg(long, value_name = "X,Y", required_unless_present = "movingai")]
     pub to: Option<Vec2>,
     /// Robot radius, metres: cells closer to an obstacle are not traversable.
-    #[arg(long, default_value_t = CostMapParams::default().robot_radius, value_name = "M")]
+    #[arg(long, default_value_t = CostMapConfig::default().robot_radius, value_name = "M")]
     pub radius: f64,
     /// Clearance from which on a cell costs only its length, metres.
-    #[arg(long, default_value_t = CostMapParams::default().preferred_clearance, value_name = "M")]
+    #[arg(long, default_value_t = CostMapConfig::default().preferred_clearance, value_name = "M")]
     pub clearance: f64,
     /// Weight of the clearance cost (0: shortest path among traversable cells).
-    #[arg(long, default_value_t = CostMapParams::default().clearance_weight, value_name = "W")]
+    #[arg(long, default_value_t = CostMapConfig::default().clearance_weight, value_name = "W")]
     pub weight: f64,
     /// Solve the MDP with slipping moves by value iteration: the probability that a move ends
     /// 45° off. Without it, the exact deterministic policy (Dijkstra).
@@ -97,7 +97,7 @@ pub fn run(args: PlanArgs) -> anyhow::Result<()> {
         grid.resolution(),
         ms(t)
     );
-    let params = CostMapParams {
+    let params = CostMapConfig {
         robot_radius: args.radius,
         preferred_clearance: args.clearance,
         clearance_weight: args.weight,
@@ -114,7 +114,7 @@ pub fn run(args: PlanArgs) -> anyhow::Result<()> {
     );
     let solver = match args.slip {
         None => PolicySolver::ShortestPath,
-        Some(slip) => PolicySolver::ValueIteration(ValueIterationParams {
+        Some(slip) => PolicySolver::ValueIteration(ValueIterationConfig {
             slip,
             ..Default::default()
         }),

@@ -5,8 +5,8 @@ use crate::localizer::LocalizationConfig;
 use crate::projection::ProjectionConfig;
 use crate::world_model::WorldModelConfig;
 use appeal_behaviour::BehaviourConfig;
-use appeal_map::SegmentationParams;
-use appeal_mdp::{CostMapParams, PolicySolver};
+use appeal_map::SegmentationConfig;
+use appeal_mdp::{CostMapConfig, PolicySolver};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -43,14 +43,14 @@ pub struct AgentConfig {
     pub task_time_per_metre: f64,
     /// The MDP planner's cost map (robot radius, clearance preference). The radius it plans with
     /// is at least [`planning_radius`](Self::planning_radius): what the dynamic window drives.
-    pub costmap: CostMapParams,
+    pub costmap: CostMapConfig,
     /// How MDPgoto computes its navigation policy: `solver = "shortest"` (default: deterministic
     /// moves, Dijkstra) or `solver = "value-iteration"` with its motion uncertainty (`slip`, the
     /// chance a move ends 45° off) and `epsilon`, `max_sweeps`, `warm_start`. Slip changes paths
     /// near walls and in narrow doors (see [`PolicySolver`]).
     pub planner: PolicySolver,
     /// The passage segmentation the path features count cells of.
-    pub segmentation: SegmentationParams,
+    pub segmentation: SegmentationConfig,
     /// The behaviour layer (dynamic window, local planning, elementary tasks).
     pub behaviour: BehaviourConfig,
     /// The localizer: `method = "monte-carlo"` (default, with its parameters) or
@@ -75,9 +75,9 @@ impl Default for AgentConfig {
             backoff_distance: 0.3,
             task_time_base: 60.0,
             task_time_per_metre: 5.0,
-            costmap: CostMapParams::default(),
+            costmap: CostMapConfig::default(),
             planner: PolicySolver::default(),
-            segmentation: SegmentationParams::default(),
+            segmentation: SegmentationConfig::default(),
             behaviour: BehaviourConfig::default(),
             localization: LocalizationConfig::default(),
             world_model: WorldModelConfig::default(),
@@ -100,7 +100,7 @@ pub enum ConfigError {
     #[error("agent config field `planner`: {0}")]
     Planner(#[source] appeal_mdp::ConfigError),
     #[error("agent config field `segmentation`: {0}")]
-    Segmentation(#[source] appeal_map::SegmentationParamsError),
+    Segmentation(#[source] appeal_map::SegmentationConfigError),
     #[error("agent config field `behaviour`: {0}")]
     Behaviour(#[source] appeal_behaviour::ConfigError),
     #[error("agent config field `localization`: {0}")]
@@ -300,7 +300,7 @@ mod tests {
         assert_eq!(p.slip, 0.3);
         assert_eq!(
             p.max_sweeps,
-            appeal_mdp::ValueIterationParams::default().max_sweeps
+            appeal_mdp::ValueIterationConfig::default().max_sweeps
         );
         c.validate().unwrap();
         let c: AgentConfig =

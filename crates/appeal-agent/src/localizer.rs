@@ -7,7 +7,7 @@
 //! odometry alone, for tests and for robots without a laser.
 
 use appeal_core::{Observation, Pose2};
-use appeal_localization::{McLParams, MonteCarloLocalizer};
+use appeal_localization::{MclConfig, MonteCarloLocalizer};
 use serde::{Deserialize, Serialize};
 
 /// A pose estimate in the map frame.
@@ -81,7 +81,7 @@ pub enum LocalizationConfig {
     /// Odometry only: drifts without bound.
     DeadReckoning,
     /// Monte Carlo localization on the map with the laser, tracking from the start pose.
-    MonteCarlo(Box<McLParams>),
+    MonteCarlo(Box<MclConfig>),
 }
 
 impl Default for LocalizationConfig {
@@ -94,9 +94,9 @@ impl Default for LocalizationConfig {
     /// the Yujin office, noisy robot among people (`exp1`'s world), 8 seeded tours of 4 tasks: 8
     /// of 32 tasks failed with injection on (after the estimate jumped), 2 with it off.
     fn default() -> Self {
-        let mut p = McLParams {
+        let mut p = MclConfig {
             particles: 300,
-            ..McLParams::default()
+            ..MclConfig::default()
         };
         p.recovery.alpha_slow = 0.0;
         p.sensor.beam_skip.enabled = true;

@@ -15,7 +15,7 @@ use appeal_core::Pose2;
 use appeal_core::Vec2;
 use appeal_map::distance::{DistanceField, Obstacles};
 use appeal_map::{Cell, OccupancyGrid, Segmentation};
-use appeal_mdp::{CostMap, CostMapParams, PlanError, Policy, PolicySolver};
+use appeal_mdp::{CostMap, CostMapConfig, PlanError, Policy, PolicySolver};
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 
@@ -41,7 +41,7 @@ impl World {
         let segmentation = Segmentation::compute(&grid, &config.segmentation)
             .map_err(ConfigError::Segmentation)?;
         let radius = config.planning_radius(grid.resolution());
-        let costmap_params = CostMapParams {
+        let costmap_params = CostMapConfig {
             robot_radius: radius,
             preferred_clearance: config.costmap.preferred_clearance.max(radius),
             ..config.costmap
@@ -144,7 +144,7 @@ impl World {
 mod tests {
     use super::*;
     use appeal_map::Occupancy;
-    use appeal_mdp::ValueIterationParams;
+    use appeal_mdp::ValueIterationConfig;
 
     const RES: f64 = 0.05;
 
@@ -188,7 +188,7 @@ mod tests {
         let g = door_or_opening(18, 4, 34);
         let det = World::new(g.clone(), AgentConfig::default()).unwrap();
         assert!(through_door(&det, PolicySolver::ShortestPath));
-        let vi = PolicySolver::ValueIteration(ValueIterationParams {
+        let vi = PolicySolver::ValueIteration(ValueIterationConfig {
             slip: 0.2,
             ..Default::default()
         });

@@ -13,7 +13,7 @@
 //! estimate is confident: a map updated from a wrong pose grows walls where there are none.
 
 use appeal_core::{LaserScan, Pose2};
-use appeal_localization::{Changes, LocalizationError, MapUpdate, MapUpdateParams};
+use appeal_localization::{Changes, LocalizationError, MapUpdate, MapUpdateConfig};
 use appeal_map::{Cell, OccupancyGrid};
 use serde::{Deserialize, Serialize};
 use std::time::Duration;
@@ -33,7 +33,7 @@ pub struct WorldModelConfig {
     /// Recompute the policy when obstacles cleared at most this often, s. Default 2.
     pub clear_period: f64,
     /// The log-odds map update.
-    pub update: MapUpdateParams,
+    pub update: MapUpdateConfig,
 }
 
 impl Default for WorldModelConfig {
@@ -43,7 +43,7 @@ impl Default for WorldModelConfig {
             period: 0.3,
             max_position_std: 0.1,
             clear_period: 2.0,
-            update: MapUpdateParams::default(),
+            update: MapUpdateConfig::default(),
         }
     }
 }

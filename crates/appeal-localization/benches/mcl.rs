@@ -9,7 +9,7 @@
 //! is what the precomputed f32 table replaces.
 
 use appeal_core::{LaserScan, Observation, Pose2, Robot};
-use appeal_localization::{McLParams, MeasurementModel, MonteCarloLocalizer};
+use appeal_localization::{MclConfig, MeasurementModel, MonteCarloLocalizer};
 use appeal_map::distance::{DistanceField, Obstacles};
 use appeal_map::{OccupancyGrid, OfficeParams, generate_office};
 use appeal_sim::{SimConfig, SimRobot};
@@ -48,8 +48,8 @@ fn setup() -> Setup {
     }
 }
 
-fn params(beams: usize, model: MeasurementModel, resample_always: bool) -> McLParams {
-    let mut p = McLParams::default();
+fn params(beams: usize, model: MeasurementModel, resample_always: bool) -> MclConfig {
+    let mut p = MclConfig::default();
     p.kld.enabled = false;
     p.particles = 1000;
     p.sensor.beams = beams;
@@ -63,7 +63,7 @@ fn params(beams: usize, model: MeasurementModel, resample_always: bool) -> McLPa
     p
 }
 
-fn bench_update(c: &mut Criterion, s: &Setup, name: &str, p: McLParams) {
+fn bench_update(c: &mut Criterion, s: &Setup, name: &str, p: MclConfig) {
     let mut mcl = MonteCarloLocalizer::tracking(&s.map, &s.field, p, s.start, 1).unwrap();
     let mut obs = s.obs.clone();
     // A few updates first, so the cloud has the shape it has while tracking.

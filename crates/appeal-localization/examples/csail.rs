@@ -7,7 +7,7 @@
 use appeal_core::{Pose2, normalize_angle};
 use appeal_localization::replay::{OdometryNoise, noisy_odometry, observation};
 use appeal_localization::{
-    MappingParams, McLParams, MonteCarloLocalizer, RobotLaser, build_map, load_log,
+    MappingConfig, MclConfig, MonteCarloLocalizer, RobotLaser, build_map, load_log,
 };
 use appeal_map::distance::{DistanceField, Obstacles};
 use appeal_map::{OccupancyGrid, SaveOptions, save_map};
@@ -20,7 +20,7 @@ fn map_of(scans: &[&RobotLaser]) -> OccupancyGrid {
         scans.iter().map(|l| (l.laser_pose, l.scan())).collect();
     build_map(
         scans.iter().map(|(p, s)| (*p, s)),
-        &MappingParams::default(),
+        &MappingConfig::default(),
     )
     .unwrap()
 }
@@ -85,7 +85,7 @@ fn main() {
         let field = DistanceField::from_grid(&map, Obstacles::OccupiedOrUnknown);
         let truth: Vec<Pose2> = run_scans.iter().map(|l| l.robot_pose).collect();
         let odometry = noisy_odometry(&truth, &OdometryNoise::default(), 1);
-        let mut params = McLParams::default();
+        let mut params = MclConfig::default();
         params.sensor.max_range = Some(20.0);
         let mut mcl = MonteCarloLocalizer::tracking(&map, &field, params, truth[0], 1).unwrap();
         let t0 = run_scans[0].timestamp;

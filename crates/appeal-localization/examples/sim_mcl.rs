@@ -7,10 +7,10 @@
 
 use appeal_behaviour::{BehaviourConfig, BehaviourContext, SetTarget, run_task};
 use appeal_core::{Pose2, Vec2};
-use appeal_localization::{McLParams, MonteCarloLocalizer, Particle};
+use appeal_localization::{MclConfig, MonteCarloLocalizer, Particle};
 use appeal_map::distance::{DistanceField, Obstacles};
 use appeal_map::{OfficeParams, generate_office};
-use appeal_mdp::{CostMap, CostMapParams, PolicySolver};
+use appeal_mdp::{CostMap, CostMapConfig, PolicySolver};
 use appeal_sim::{NoiseConfig, SimConfig, SimRobot};
 use appeal_viz::{Colour, MapPicture, Stroke};
 use std::sync::Arc;
@@ -35,7 +35,7 @@ fn main() {
     let mut c = BehaviourConfig::default();
     c.dwa = c.dwa.limited_to(sim.robot.v_max, sim.robot.omega_max());
     let ctx = BehaviourContext::new(&map, c).unwrap();
-    let costmap = Arc::new(CostMap::new(&map, CostMapParams::default()).unwrap());
+    let costmap = Arc::new(CostMap::new(&map, CostMapConfig::default()).unwrap());
     let goals: Vec<Vec2> = office.goals.iter().map(|g| g.position()).collect();
     let n = goals.len();
     let start = Pose2::new(goals[2 % n].x, goals[2 % n].y, 0.0);
@@ -44,7 +44,7 @@ fn main() {
         .seed(3)
         .build()
         .unwrap();
-    let mut mcl = MonteCarloLocalizer::global(&map, &field, McLParams::default(), 3).unwrap();
+    let mut mcl = MonteCarloLocalizer::global(&map, &field, MclConfig::default(), 3).unwrap();
     let (mut truth, mut est, mut first_cloud): (Vec<Pose2>, Vec<Pose2>, Option<Vec<Particle>>) =
         (vec![], vec![], None);
     let mut kidnapped_at = None;

@@ -8,7 +8,7 @@
 //! no square root), which is what brings 1000 particles × 37 beams well under a millisecond.
 
 use crate::error::LocalizationError;
-use crate::params::SensorParams;
+use crate::params::SensorConfig;
 use appeal_core::{Pose2, Vec2};
 use appeal_map::distance::DistanceField;
 use appeal_map::{Cell, GridGeometry, Occupancy, OccupancyGrid};
@@ -41,7 +41,7 @@ pub struct LikelihoodField {
     log_p_off: f32,
     /// The range_max the table was made for, and the sensor parameters.
     table_range: f64,
-    sensor: SensorParams,
+    sensor: SensorConfig,
 }
 
 impl LikelihoodField {
@@ -54,7 +54,7 @@ impl LikelihoodField {
     pub fn new(
         map: &OccupancyGrid,
         field: &DistanceField,
-        sensor: &SensorParams,
+        sensor: &SensorConfig,
     ) -> Result<Self, LocalizationError> {
         let (g, f) = (map.geometry(), field.geometry());
         if g.width != f.width
@@ -171,7 +171,7 @@ impl LikelihoodField {
         self.table_range
     }
 
-    pub fn sensor(&self) -> &SensorParams {
+    pub fn sensor(&self) -> &SensorConfig {
         &self.sensor
     }
 
@@ -302,7 +302,7 @@ mod tests {
     fn likelihood_is_highest_on_walls_and_falls_with_distance() {
         let g = room();
         let f = DistanceField::from_grid(&g, Obstacles::OccupiedOrUnknown);
-        let lf = LikelihoodField::new(&g, &f, &SensorParams::default()).unwrap();
+        let lf = LikelihoodField::new(&g, &f, &SensorConfig::default()).unwrap();
         let at = |x: f64, y: f64| {
             let p = lf.to_grid_cells(Pose2::new(x, y, 0.0));
             lf.log_p_at(p.x, p.y)
@@ -319,7 +319,7 @@ mod tests {
     fn cast_finds_the_wall() {
         let g = room();
         let f = DistanceField::from_grid(&g, Obstacles::OccupiedOrUnknown);
-        let lf = LikelihoodField::new(&g, &f, &SensorParams::default()).unwrap();
+        let lf = LikelihoodField::new(&g, &f, &SensorConfig::default()).unwrap();
         // From the middle (x = 2 m into the room) towards +x: the wall cell starts at 3.9 m.
         let t = lf.cast(20.0, 10.0, 1.0, 0.0, 100.0) * 0.1;
         assert!((t - 1.9).abs() < 0.06, "{t}");
@@ -331,7 +331,7 @@ mod tests {
         let other = OccupancyGrid::filled(10, 10, 0.1, Pose2::IDENTITY, Occupancy::Free);
         let f = DistanceField::from_grid(&other, Obstacles::OccupiedOrUnknown);
         assert!(matches!(
-            LikelihoodField::new(&g, &f, &SensorParams::default()),
+            LikelihoodField::new(&g, &f, &SensorConfig::default()),
             Err(LocalizationError::FieldMismatch { .. })
         ));
     }

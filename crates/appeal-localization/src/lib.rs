@@ -10,7 +10,7 @@
 //! - [`MonteCarloLocalizer`] ([`mcl`]): the particle filter, with the odometry motion model
 //!   ([`motion`]), the likelihood-field and beam measurement models ([`field`]), low-variance and
 //!   KLD resampling ([`resample`]), random particle injection, clustered estimates ([`estimate`]);
-//!   configured by [`McLParams`].
+//!   configured by [`MclConfig`].
 //! - [`carmen`]: CARMEN log files (`ROBOTLASER1`, `FLASER`, `ODOM`), the format of the classic
 //!   robot mapping data sets.
 //! - [`mapping`]: occupancy grid mapping with known poses — log-odds, an inverse sensor model, ray
@@ -39,11 +39,11 @@ pub mod resample;
 pub use carmen::{CarmenError, CarmenLog, FLaser, Odom, Record, RobotLaser, load_log, read_log};
 pub use error::{LocalizationError, ParamsError};
 pub use estimate::{Estimate, Particle};
-pub use map_update::{Changes, MapUpdate, MapUpdateParams};
-pub use mapping::{LogOddsGrid, MappingError, MappingParams, build_map};
+pub use map_update::{Changes, MapUpdate, MapUpdateConfig};
+pub use mapping::{LogOddsGrid, MappingConfig, MappingError, build_map};
 pub use mcl::MonteCarloLocalizer;
 pub use params::{
-    BeamSkipParams, KldParams, MAX_PARTICLES, McLParams, MeasurementModel, MotionParams,
-    RecoveryParams, SensorParams, StartSpread,
+    BeamSkipConfig, KldConfig, MAX_PARTICLES, MclConfig, MeasurementModel, MotionConfig,
+    RecoveryConfig, SensorConfig, StartSpread,
 };
 pub use replay::{OdometryNoise, noisy_odometry};

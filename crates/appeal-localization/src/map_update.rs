@@ -27,7 +27,7 @@ use serde::{Deserialize, Serialize};
 /// How the live layer weighs the laser.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
-pub struct MapUpdateParams {
+pub struct MapUpdateConfig {
     /// Use beams up to this range, m; longer ones clear cells up to it. Default 4: near the robot,
     /// where the obstacles that matter for the next ApproachPoint are, and where a 1° heading
     /// error is still under a cell.
@@ -55,9 +55,9 @@ pub struct MapUpdateParams {
     pub angular_margin_deg: f64,
 }
 
-impl Default for MapUpdateParams {
+impl Default for MapUpdateConfig {
     fn default() -> Self {
-        MapUpdateParams {
+        MapUpdateConfig {
             max_range: 4.0,
             l_occ: 0.85,
             l_free: -0.4,
@@ -71,7 +71,7 @@ impl Default for MapUpdateParams {
     }
 }
 
-impl MapUpdateParams {
+impl MapUpdateConfig {
     pub fn validate(&self) -> Result<(), ParamsError> {
         if !(self.max_range.is_finite() && self.max_range > 0.0) {
             return Err(ParamsError::new(
@@ -165,7 +165,7 @@ impl Changes {
 /// Log odds beside a static map, and the map with the unexpected obstacles drawn in.
 #[derive(Clone, Debug)]
 pub struct MapUpdate {
-    params: MapUpdateParams,
+    params: MapUpdateConfig,
     geometry: GridGeometry,
     /// Whether a cell may change at all: free in the static map and clear of its obstacles.
     live: Vec<bool>,
@@ -187,7 +187,7 @@ impl MapUpdate {
     /// A live layer over `static_grid` with nothing unexpected in it yet.
     pub fn new(
         static_grid: &OccupancyGrid,
-        params: MapUpdateParams,
+        params: MapUpdateConfig,
     ) -> Result<Self, LocalizationError> {
         params.validate()?;
         // Unknown cells count as mapped obstacles: on a real map a wall is often the edge of the
@@ -218,7 +218,7 @@ impl MapUpdate {
         })
     }
 
-    pub fn params(&self) -> &MapUpdateParams {
+    pub fn params(&self) -> &MapUpdateConfig {
         &self.params
     }
 
@@ -392,7 +392,7 @@ mod tests {
     #[test]
     fn what_was_seen_where_the_robot_stands_is_cleared() {
         let g = corridor();
-        let mut mu = MapUpdate::new(&g, MapUpdateParams::default()).unwrap();
+        let mut mu = MapUpdate::new(&g, MapUpdateConfig::default()).unwrap();
         let pose = Pose2::new(1.0, 1.0, 0.0);
         let mut seen = mu.integrate(pose, &scan_ahead(2.0)).newly_occupied;
         seen.extend(mu.integrate(pose, &scan_ahead(2.0)).newly_occupied);
@@ -417,7 +417,7 @@ mod tests {
     #[test]
     fn a_box_appears_then_goes_away() {
         let g = corridor();
-        let mut mu = MapUpdate::new(&g, MapUpdateParams::default()).unwrap();
+        let mut mu = MapUpdate::new(&g, MapUpdateConfig::default()).unwrap();
         let pose = Pose2::new(1.0, 1.0, 0.0);
         // A box 2 m ahead. Beams 2 cm apart end two or three to a 5 cm cell, so one scan already
         // gives those cells two hits (p > 0.8); the cell hit by one beam needs the second scan.
@@ -468,7 +468,7 @@ mod tests {
     #[test]
     fn mapped_walls_never_change() {
         let g = corridor();
-        let mut mu = MapUpdate::new(&g, MapUpdateParams::default()).unwrap();
+        let mut mu = MapUpdate::new(&g, MapUpdateConfig::default()).unwrap();
         // Look at the wall at y = 0 from y = 1 (range 0.975 to the wall's top edge) repeatedly.
         let scan = LaserScan {
             angle_min: -std::f64::consts::FRAC_PI_2,
@@ -485,9 +485,9 @@ mod tests {
 
     #[test]
     fn thresholds_beyond_the_clamp_are_refused() {
-        let p = MapUpdateParams {
+        let p = MapUpdateConfig {
             occupied_thresh: 0.95,
-            ..MapUpdateParams::default()
+            ..MapUpdateConfig::default()
         };
         assert_eq!(p.validate().unwrap_err().field, "occupied_thresh");
     }

@@ -22,7 +22,7 @@ use thiserror::Error;
 /// The inverse sensor model and map layout of [`build_map`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
-pub struct MappingParams {
+pub struct MappingConfig {
     /// Metres per cell. Default 0.05.
     pub resolution: f64,
     /// Use beams up to this range, m; longer ones only clear cells up to it. Default 20: at 20 m a
@@ -45,9 +45,9 @@ pub struct MappingParams {
     pub clear_no_echo: bool,
 }
 
-impl Default for MappingParams {
+impl Default for MappingConfig {
     fn default() -> Self {
-        MappingParams {
+        MappingConfig {
             resolution: 0.05,
             max_range: 20.0,
             l_occ: 0.85,
@@ -62,7 +62,7 @@ impl Default for MappingParams {
     }
 }
 
-impl MappingParams {
+impl MappingConfig {
     pub fn validate(&self) -> Result<(), ParamsError> {
         let pos = |field, v: f64| {
             if v.is_finite() && v > 0.0 {
@@ -156,12 +156,12 @@ pub const MAX_MAP_CELLS: usize = 200_000_000;
 pub struct LogOddsGrid {
     geometry: GridGeometry,
     l: Vec<f32>,
-    params: MappingParams,
+    params: MappingConfig,
 }
 
 impl LogOddsGrid {
     /// A grid of unknown cells (l = 0). `params` must be valid.
-    pub fn new(geometry: GridGeometry, params: MappingParams) -> Self {
+    pub fn new(geometry: GridGeometry, params: MappingConfig) -> Self {
         LogOddsGrid {
             l: vec![0.0; geometry.len()],
             geometry,
@@ -253,7 +253,7 @@ pub fn logit(p: f64) -> f64 {
 /// [`crate::RobotLaser::laser_pose`] and [`crate::RobotLaser::scan`]). The grid is axis-aligned
 /// and covers every pose and every beam end point within `max_range`, plus `margin`. The iterator
 /// is walked twice (bounds, then integration).
-pub fn build_map<'a, I>(scans: I, params: &MappingParams) -> Result<OccupancyGrid, MappingError>
+pub fn build_map<'a, I>(scans: I, params: &MappingConfig) -> Result<OccupancyGrid, MappingError>
 where
     I: IntoIterator<Item = (Pose2, &'a LaserScan)> + Clone,
 {
@@ -347,7 +347,7 @@ mod tests {
             poses.iter().map(|&p| (p, wall_scan(2.0 - p.x))).collect();
         let g = build_map(
             scans.iter().map(|(p, s)| (*p, s)),
-            &MappingParams::default(),
+            &MappingConfig::default(),
         )
         .unwrap();
         let at = |x: f64, y: f64| g.at_world(Vec2::new(x, y));
@@ -365,10 +365,10 @@ mod tests {
         for r in &mut scan.ranges {
             *r = 8.0; // no echo
         }
-        let params = MappingParams {
+        let params = MappingConfig {
             max_range: 3.0,
             clear_no_echo: true,
-            ..MappingParams::default()
+            ..MappingConfig::default()
         };
         let reps: Vec<(Pose2, LaserScan)> =
             (0..5).map(|_| (Pose2::IDENTITY, scan.clone())).collect();
@@ -377,9 +377,9 @@ mod tests {
         assert_eq!(g.at_world(Vec2::new(3.5, 0.0)), Occupancy::Unknown);
         assert_eq!(g.counts().occupied, 0);
         // By default no-echo beams say nothing.
-        let params = MappingParams {
+        let params = MappingConfig {
             max_range: 3.0,
-            ..MappingParams::default()
+            ..MappingConfig::default()
         };
         let g = build_map(reps.iter().map(|(p, s)| (*p, s)), &params).unwrap();
         assert_eq!(g.counts().free, 0);
@@ -387,16 +387,16 @@ mod tests {
 
     #[test]
     fn bad_params_and_empty_input_are_errors() {
-        let p = MappingParams {
+        let p = MappingConfig {
             l_free: 0.4,
-            ..MappingParams::default()
+            ..MappingConfig::default()
         };
         assert!(matches!(
             build_map(std::iter::empty(), &p),
             Err(MappingError::Params(_))
         ));
         assert_eq!(
-            build_map(std::iter::empty(), &MappingParams::default()),
+            build_map(std::iter::empty(), &MappingConfig::default()),
             Err(MappingError::NoScans)
         );
     }

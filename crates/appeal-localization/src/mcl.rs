@@ -30,7 +30,7 @@ use crate::error::LocalizationError;
 use crate::estimate::{Estimate, Particle, cluster_estimate};
 use crate::field::{LikelihoodField, NOT_FREE_LOG};
 use crate::motion::OdometryMotion;
-use crate::params::{McLParams, MeasurementModel};
+use crate::params::{MclConfig, MeasurementModel};
 use crate::resample::{effective_sample_size, kld_bound, low_variance_indices};
 use appeal_core::{LaserScan, Observation, Pose2, normalize_angle};
 use appeal_map::OccupancyGrid;
@@ -49,7 +49,7 @@ pub const CONVERGED_STD: f64 = 0.5;
 /// A particle filter localizing a robot on a known map.
 #[derive(Clone, Debug)]
 pub struct MonteCarloLocalizer {
-    params: McLParams,
+    params: MclConfig,
     field: LikelihoodField,
     particles: Vec<Particle>,
     scratch: Vec<Particle>,
@@ -81,7 +81,7 @@ pub struct MonteCarloLocalizer {
     w_fast_raw: f64,
     averaged: u64,
     /// Odometry travel (m) since the fit became poor enough for injection
-    /// ([`crate::RecoveryParams::min_travel`]).
+    /// ([`crate::RecoveryConfig::min_travel`]).
     poor_fit_travel: f64,
 }
 
@@ -94,7 +94,7 @@ impl MonteCarloLocalizer {
     pub fn tracking(
         map: &OccupancyGrid,
         field: &DistanceField,
-        params: McLParams,
+        params: MclConfig,
         start: Pose2,
         seed: u64,
     ) -> Result<Self, LocalizationError> {
@@ -115,7 +115,7 @@ impl MonteCarloLocalizer {
     pub fn global(
         map: &OccupancyGrid,
         field: &DistanceField,
-        params: McLParams,
+        params: MclConfig,
         seed: u64,
     ) -> Result<Self, LocalizationError> {
         let mut mcl = Self::empty(map, field, params, seed)?;
@@ -129,7 +129,7 @@ impl MonteCarloLocalizer {
     fn empty(
         map: &OccupancyGrid,
         field: &DistanceField,
-        params: McLParams,
+        params: MclConfig,
         seed: u64,
     ) -> Result<Self, LocalizationError> {
         params.validate()?;
@@ -222,7 +222,7 @@ impl MonteCarloLocalizer {
         self.refresh_estimate(self.particles.len() as f64, false);
     }
 
-    pub fn params(&self) -> &McLParams {
+    pub fn params(&self) -> &MclConfig {
         &self.params
     }
 
@@ -363,10 +363,10 @@ impl MonteCarloLocalizer {
     }
 
     /// Weighs every particle by the used beams; updates w_slow and w_fast.
-    /// The likelihood field's log likelihoods with beam skipping (see [`BeamSkipParams`]) into
+    /// The likelihood field's log likelihoods with beam skipping (see [`BeamSkipConfig`]) into
     /// `log_lik`; returns the number of beams used.
     ///
-    /// [`BeamSkipParams`]: crate::BeamSkipParams
+    /// [`BeamSkipConfig`]: crate::BeamSkipConfig
     fn weigh_skipping_beams(&mut self) -> usize {
         let field = &self.field;
         let beams = &self.beams;
@@ -642,7 +642,7 @@ struct BeamModel {
 }
 
 impl BeamModel {
-    fn new(params: &McLParams, field: &LikelihoodField) -> Self {
+    fn new(params: &MclConfig, field: &LikelihoodField) -> Self {
         let s = &params.sensor;
         let res = field.geometry().resolution;
         let range_max = field_range(field);

@@ -6,7 +6,7 @@
 //! independent of the odometry frame's drift, which is why every real MCL (AMCL, CARMEN) uses it
 //! instead of a velocity model.
 
-use crate::params::MotionParams;
+use crate::params::MotionConfig;
 use appeal_core::{Pose2, normalize_angle};
 use rand::Rng;
 use rand::RngExt;
@@ -28,7 +28,7 @@ pub struct OdometryMotion {
 
 impl OdometryMotion {
     /// The motion from odometry pose `from` to `to`, with the noise of `alpha`.
-    pub fn new(from: Pose2, to: Pose2, alpha: &MotionParams) -> Self {
+    pub fn new(from: Pose2, to: Pose2, alpha: &MotionConfig) -> Self {
         let (dx, dy) = (to.x - from.x, to.y - from.y);
         let trans = dx.hypot(dy);
         let rot1 = if trans < MIN_TRANS_FOR_ROT1 {
@@ -101,7 +101,7 @@ mod tests {
 
     #[test]
     fn noiseless_motion_reproduces_the_odometry_step_in_any_frame() {
-        let none = MotionParams {
+        let none = MotionConfig {
             alpha1: 0.0,
             alpha2: 0.0,
             alpha3: 0.0,
@@ -122,7 +122,7 @@ mod tests {
 
     #[test]
     fn backward_motion_is_not_a_half_turn_of_noise() {
-        let alpha = MotionParams {
+        let alpha = MotionConfig {
             alpha1: 0.1,
             alpha2: 0.0,
             alpha3: 0.0,
@@ -138,7 +138,7 @@ mod tests {
 
     #[test]
     fn sampled_spread_matches_the_model() {
-        let alpha = MotionParams {
+        let alpha = MotionConfig {
             alpha1: 0.0,
             alpha2: 0.0,
             alpha3: 0.04,

@@ -22,13 +22,13 @@ use serde::{Deserialize, Serialize};
 /// fields are errors.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
-pub struct McLParams {
+pub struct MclConfig {
     /// Particles of a fixed-size filter (KLD off) and the start count when tracking. Default 1000.
     pub particles: usize,
     /// The odometry motion model.
-    pub motion: MotionParams,
+    pub motion: MotionConfig,
     /// The laser measurement model.
-    pub sensor: SensorParams,
+    pub sensor: SensorConfig,
     /// Run a filter update only after the odometry moved this far since the last one, m.
     /// Default 0.1 (AMCL's `update_min_d` is 0.2). Between updates [`update`] returns the last
     /// estimate moved on by odometry. Together with `update_min_a_deg` this keeps a standing
@@ -50,9 +50,9 @@ pub struct McLParams {
     /// a handful of particles that happen to fit, usually in the wrong room.
     pub tempering_ess: f64,
     /// Random particle injection for recovery (Augmented MCL).
-    pub recovery: RecoveryParams,
+    pub recovery: RecoveryConfig,
     /// KLD-adaptive particle counts.
-    pub kld: KldParams,
+    pub kld: KldConfig,
     /// Spread of the particles around a known start pose (tracking).
     pub start: StartSpread,
     /// Particles within neighbouring square bins of this size (m) form one cluster; the estimate
@@ -61,18 +61,18 @@ pub struct McLParams {
     pub cluster_size: f64,
 }
 
-impl Default for McLParams {
+impl Default for MclConfig {
     fn default() -> Self {
-        McLParams {
+        MclConfig {
             particles: 1000,
-            motion: MotionParams::default(),
-            sensor: SensorParams::default(),
+            motion: MotionConfig::default(),
+            sensor: SensorConfig::default(),
             update_min_d: 0.1,
             update_min_a_deg: 10.0,
             resample_threshold: 0.5,
             tempering_ess: 0.1,
-            recovery: RecoveryParams::default(),
-            kld: KldParams::default(),
+            recovery: RecoveryConfig::default(),
+            kld: KldConfig::default(),
             start: StartSpread::default(),
             cluster_size: 0.5,
         }
@@ -89,7 +89,7 @@ impl Default for McLParams {
 /// The filter must assume more noise than the robot has, or the particles run out of diversity.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
-pub struct MotionParams {
+pub struct MotionConfig {
     /// Rotation noise from rotation, rad²/rad². Default 0.05.
     pub alpha1: f64,
     /// Rotation noise from translation, rad²/m². Default 0.02.
@@ -100,9 +100,9 @@ pub struct MotionParams {
     pub alpha4: f64,
 }
 
-impl Default for MotionParams {
+impl Default for MotionConfig {
     fn default() -> Self {
-        MotionParams {
+        MotionConfig {
             alpha1: 0.05,
             alpha2: 0.02,
             alpha3: 0.05,
@@ -128,7 +128,7 @@ pub enum MeasurementModel {
 /// The laser measurement model.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
-pub struct SensorParams {
+pub struct SensorConfig {
     /// Default `likelihood_field`.
     pub model: MeasurementModel,
     /// Beams used per update, spread evenly over the scan (AMCL's `laser_max_beams`, default 30).
@@ -154,7 +154,7 @@ pub struct SensorParams {
     /// Long readings of a real log (80 m) hit the map at grazing angles; capping them helps.
     pub max_range: Option<f64>,
     /// Beam skipping (likelihood field only), as ROS AMCL's `do_beamskip`.
-    pub beam_skip: BeamSkipParams,
+    pub beam_skip: BeamSkipConfig,
 }
 
 /// Beam skipping (ROS AMCL's `do_beamskip`, `beam_skip_distance`, `beam_skip_threshold`,
@@ -165,7 +165,7 @@ pub struct SensorParams {
 /// front of the box drifts sideways and then in heading until it is lost (`tests/sim_unmapped.rs`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
-pub struct BeamSkipParams {
+pub struct BeamSkipConfig {
     /// Default false, as in AMCL; the execution layer turns it on.
     pub enabled: bool,
     /// A beam "agrees" with a particle when it ends within this distance of a mapped obstacle, m.
@@ -183,9 +183,9 @@ pub struct BeamSkipParams {
     pub error_threshold: f64,
 }
 
-impl Default for BeamSkipParams {
+impl Default for BeamSkipConfig {
     fn default() -> Self {
-        BeamSkipParams {
+        BeamSkipConfig {
             enabled: false,
             distance: 0.3,
             threshold: 0.3,
@@ -194,9 +194,9 @@ impl Default for BeamSkipParams {
     }
 }
 
-impl Default for SensorParams {
+impl Default for SensorConfig {
     fn default() -> Self {
-        SensorParams {
+        SensorConfig {
             model: MeasurementModel::LikelihoodField,
             beams: 37,
             sigma_hit: 0.15,
@@ -206,7 +206,7 @@ impl Default for SensorParams {
             z_rand: 0.1,
             lambda_short: 0.1,
             max_range: None,
-            beam_skip: BeamSkipParams::default(),
+            beam_skip: BeamSkipConfig::default(),
         }
     }
 }
@@ -217,7 +217,7 @@ impl Default for SensorParams {
 /// what recovers a kidnapped robot. `tolerance` is our addition.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
-pub struct RecoveryParams {
+pub struct RecoveryConfig {
     /// Decay of the long-term average, 0 ≤ α_slow ≪ α_fast. 0 switches injection off.
     /// Default 0.001 (AMCL's suggested `recovery_alpha_slow`).
     pub alpha_slow: f64,
@@ -241,9 +241,9 @@ pub struct RecoveryParams {
     pub min_travel: f64,
 }
 
-impl Default for RecoveryParams {
+impl Default for RecoveryConfig {
     fn default() -> Self {
-        RecoveryParams {
+        RecoveryConfig {
             alpha_slow: 0.001,
             alpha_fast: 0.1,
             tolerance: 0.4,
@@ -258,7 +258,7 @@ impl Default for RecoveryParams {
 /// occupy. A global cloud needs many particles, a tracked robot few.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
-pub struct KldParams {
+pub struct KldConfig {
     /// Default true. Off: every resampling draws `particles` particles.
     pub enabled: bool,
     /// Never fewer particles. Default 500 (AMCL 100).
@@ -276,9 +276,9 @@ pub struct KldParams {
     pub bin_theta_deg: f64,
 }
 
-impl Default for KldParams {
+impl Default for KldConfig {
     fn default() -> Self {
-        KldParams {
+        KldConfig {
             enabled: true,
             min_particles: 500,
             max_particles: 20_000,
@@ -312,7 +312,7 @@ impl Default for StartSpread {
 /// The most particles a filter may have: 1000 × the default maximum, about 32 MB of particles.
 pub const MAX_PARTICLES: usize = 20_000_000;
 
-impl McLParams {
+impl MclConfig {
     pub fn update_min_a(&self) -> f64 {
         self.update_min_a_deg.to_radians()
     }
@@ -517,24 +517,24 @@ mod tests {
 
     #[test]
     fn defaults_validate_and_round_trip_through_yaml() {
-        let p = McLParams::default();
+        let p = MclConfig::default();
         p.validate().unwrap();
         let text = serde_norway::to_string(&p).unwrap();
-        let back: McLParams = serde_norway::from_str(&text).unwrap();
+        let back: MclConfig = serde_norway::from_str(&text).unwrap();
         assert_eq!(back, p);
     }
 
     #[test]
     fn partial_yaml_keeps_other_defaults_and_unknown_keys_fail() {
-        let p: McLParams = serde_norway::from_str("sensor: {beams: 20}\n").unwrap();
+        let p: MclConfig = serde_norway::from_str("sensor: {beams: 20}\n").unwrap();
         assert_eq!(p.sensor.beams, 20);
         assert_eq!(p.sensor.sigma_hit, 0.15);
-        assert!(serde_norway::from_str::<McLParams>("sensor: {beam: 20}\n").is_err());
+        assert!(serde_norway::from_str::<MclConfig>("sensor: {beam: 20}\n").is_err());
     }
 
     #[test]
     fn bad_values_name_their_field() {
-        type Change = fn(&mut McLParams);
+        type Change = fn(&mut MclConfig);
         let cases: [(Change, &str); 9] = [
             (|p| p.particles = 0, "particles"),
             (|p| p.motion.alpha2 = -1.0, "motion.alpha2"),
@@ -553,7 +553,7 @@ mod tests {
             ),
         ];
         for (change, field) in cases {
-            let mut p = McLParams::default();
+            let mut p = MclConfig::default();
             change(&mut p);
             assert_eq!(p.validate().unwrap_err().field, field);
         }

@@ -4,7 +4,7 @@
 use appeal_core::{Pose2, normalize_angle};
 use appeal_localization::replay::{OdometryNoise, noisy_odometry, observation};
 use appeal_localization::{
-    CarmenLog, MappingParams, McLParams, MonteCarloLocalizer, RobotLaser, build_map, load_log,
+    CarmenLog, MappingConfig, MclConfig, MonteCarloLocalizer, RobotLaser, build_map, load_log,
 };
 use appeal_map::distance::{DistanceField, Obstacles};
 use appeal_map::{Occupancy, OccupancyGrid};
@@ -19,7 +19,7 @@ fn map_of<'a>(scans: impl Iterator<Item = &'a RobotLaser>) -> OccupancyGrid {
         scans.map(|l| (l.laser_pose, l.scan())).collect();
     build_map(
         scans.iter().map(|(p, s)| (*p, s)),
-        &MappingParams::default(),
+        &MappingConfig::default(),
     )
     .unwrap()
 }
@@ -94,7 +94,7 @@ fn localize_on_odd_scans(log: &CarmenLog, seed: u64) -> ([f64; 2], [f64; 2], usi
     let odd: Vec<&RobotLaser> = lasers.iter().skip(1).step_by(2).copied().collect();
     let truth: Vec<Pose2> = odd.iter().map(|l| l.robot_pose).collect();
     let odometry = noisy_odometry(&truth, &OdometryNoise::default(), seed);
-    let mut params = McLParams::default();
+    let mut params = MclConfig::default();
     params.sensor.max_range = Some(20.0);
     let mut mcl = MonteCarloLocalizer::tracking(&map, &field, params, truth[0], seed).unwrap();
     let t0 = odd[0].timestamp;

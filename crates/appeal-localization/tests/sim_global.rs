@@ -5,7 +5,7 @@
 mod common;
 
 use appeal_core::Pose2;
-use appeal_localization::{McLParams, MonteCarloLocalizer};
+use appeal_localization::{MclConfig, MonteCarloLocalizer};
 use appeal_sim::SimRobot;
 use common::*;
 
@@ -38,11 +38,11 @@ pub fn global_run(
         .build()
         .unwrap();
     let mut mcl =
-        MonteCarloLocalizer::global(&office.map, &office.field, McLParams::default(), seed)
+        MonteCarloLocalizer::global(&office.map, &office.field, MclConfig::default(), seed)
             .unwrap();
     assert_eq!(
         mcl.particles().len(),
-        McLParams::default().kld.max_particles
+        MclConfig::default().kld.max_particles
     );
     let mut samples = Vec::new();
     drive_route(
@@ -89,7 +89,7 @@ fn a_kidnapped_robot_is_recovered_by_random_particles() {
         .build()
         .unwrap();
     let mut mcl =
-        MonteCarloLocalizer::tracking(&office.map, &office.field, McLParams::default(), start, 4)
+        MonteCarloLocalizer::tracking(&office.map, &office.field, MclConfig::default(), start, 4)
             .unwrap();
     let mut samples = Vec::new();
     drive_route(
@@ -147,7 +147,7 @@ fn global_start_samples_only_free_space() {
     let sim = sim_config();
     let office = office(1, &sim);
     let mcl =
-        MonteCarloLocalizer::global(&office.map, &office.field, McLParams::default(), 1).unwrap();
+        MonteCarloLocalizer::global(&office.map, &office.field, MclConfig::default(), 1).unwrap();
     for p in mcl.particles() {
         assert!(office.map.at_world(p.pose.position()) == appeal_map::Occupancy::Free);
     }
@@ -162,7 +162,7 @@ fn global_start_samples_only_free_space() {
         &blank,
         appeal_map::distance::Obstacles::Occupied,
     );
-    assert!(MonteCarloLocalizer::global(&blank, &f, McLParams::default(), 1).is_err());
+    assert!(MonteCarloLocalizer::global(&blank, &f, MclConfig::default(), 1).is_err());
 }
 
 /// The report's figures: global localization on 100 runs (10 offices × 10 seeds) and 20

@@ -6,7 +6,7 @@ mod common;
 /// A seed whose boxes stand along the route (on others the route passes none of them).
 const SEED: u64 = 16;
 
-use appeal_localization::{MapUpdate, MapUpdateParams, McLParams, MonteCarloLocalizer};
+use appeal_localization::{MapUpdate, MapUpdateConfig, MclConfig, MonteCarloLocalizer};
 use appeal_sim::SimRobot;
 use common::*;
 
@@ -30,7 +30,7 @@ fn unexpected_boxes_are_found_at_the_estimated_pose_and_walls_are_not() {
     let mut mcl = MonteCarloLocalizer::tracking(
         &office.map,
         &office.field,
-        McLParams::default(),
+        MclConfig::default(),
         start,
         SEED,
     )
@@ -62,7 +62,7 @@ fn unexpected_boxes_are_found_at_the_estimated_pose_and_walls_are_not() {
     let mut probe_sim = sim.clone();
     probe_sim.world.boxes.count = 0;
     probe_sim.world.people.count = 0;
-    let mut live = MapUpdate::new(&office.map, MapUpdateParams::default()).unwrap();
+    let mut live = MapUpdate::new(&office.map, MapUpdateConfig::default()).unwrap();
     let mut found = Vec::new();
     let mut scans = 0;
     for s in samples.iter().step_by(3) {

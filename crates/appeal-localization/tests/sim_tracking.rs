@@ -5,7 +5,7 @@
 mod common;
 
 use appeal_core::Pose2;
-use appeal_localization::{McLParams, MonteCarloLocalizer};
+use appeal_localization::{MclConfig, MonteCarloLocalizer};
 use appeal_sim::SimRobot;
 use common::*;
 
@@ -34,7 +34,7 @@ fn run_tracking(
     let mut mcl = MonteCarloLocalizer::tracking(
         &office.map,
         &office.field,
-        McLParams::default(),
+        MclConfig::default(),
         start,
         seed,
     )
@@ -153,7 +153,7 @@ fn start_spread_is_honoured() {
     let office = office(1, &sim);
     let start = start_at(&office, 0, 1);
     let mcl =
-        MonteCarloLocalizer::tracking(&office.map, &office.field, McLParams::default(), start, 9)
+        MonteCarloLocalizer::tracking(&office.map, &office.field, MclConfig::default(), start, 9)
             .unwrap();
     let n = mcl.particles().len() as f64;
     let sx = (mcl
@@ -168,7 +168,7 @@ fn start_spread_is_honoured() {
         MonteCarloLocalizer::tracking(
             &office.map,
             &office.field,
-            McLParams::default(),
+            MclConfig::default(),
             Pose2::new(f64::NAN, 0.0, 0.0),
             1
         )

@@ -3,7 +3,7 @@
 mod common;
 
 use appeal_core::{Pose2, Robot, Twist, normalize_angle};
-use appeal_localization::{McLParams, MonteCarloLocalizer};
+use appeal_localization::{MclConfig, MonteCarloLocalizer};
 use appeal_map::{Cell, Occupancy, OccupancyGrid};
 use appeal_sim::SimRobot;
 use common::*;
@@ -36,9 +36,9 @@ fn turning_before_a_box(skip: bool, seed: u64) -> (f64, f64) {
         .seed(seed)
         .build()
         .unwrap();
-    let mut params = McLParams {
+    let mut params = MclConfig {
         particles: 300,
-        ..McLParams::default()
+        ..MclConfig::default()
     };
     params.sensor.beam_skip.enabled = skip;
     let mut mcl =

@@ -7,7 +7,7 @@
 use appeal_core::Pose2;
 use appeal_map::distance::{DistanceField, Obstacles};
 use appeal_map::{
-    Cell, MainAxisClearance, Occupancy, OccupancyGrid, Segmentation, SegmentationParams, load_map,
+    Cell, MainAxisClearance, Occupancy, OccupancyGrid, Segmentation, SegmentationConfig, load_map,
     main_axes,
 };
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -69,7 +69,7 @@ fn office(n: usize) -> OccupancyGrid {
 
 fn synthetic(c: &mut Criterion) {
     let grid = office(2000);
-    let params = SegmentationParams::default();
+    let params = SegmentationConfig::default();
     let mut group = c.benchmark_group("office_2000x2000");
     group.sample_size(10);
     group.bench_function("edt", |b| {
@@ -99,7 +99,7 @@ fn largest_shared_map(c: &mut Criterion) {
     else {
         return;
     };
-    let params = SegmentationParams::default();
+    let params = SegmentationConfig::default();
     let mut group = c.benchmark_group("mit_stata_basement");
     group.sample_size(10);
     group.bench_function("load", |b| {

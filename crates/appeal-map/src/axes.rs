@@ -15,7 +15,7 @@
 //!    results is kept (see [`main_axes_with`]): usually the free/unknown fringe follows the
 //!    laser's reach, not the building, but some maps draw their walls grey.
 //! 2. **Gradient of the smoothed obstacle indicator.** At each sample we evaluate the derivative of
-//!    a Gaussian (σ = [`AxesParams::blur_sigma_cells`]) of the 0/1 obstacle indicator. The blur turns
+//!    a Gaussian (σ = [`AxesConfig::blur_sigma_cells`]) of the 0/1 obstacle indicator. The blur turns
 //!    the staircase of a rasterised oblique wall into a smooth edge whose gradient points along the
 //!    wall normal; a bare 3×3 Sobel would see only 0°, 45° and 26.6° steps.
 //! 3. **Histogram folded modulo 90°.** A wall along α has its normal at α + 90°, and the
@@ -23,16 +23,16 @@
 //!    building fall into one bin of the normal angle modulo 90°. Samples vote with the gradient
 //!    magnitude (strong, clean edges count more than corners and specks).
 //! 4. **Coarse peak.** The histogram is smoothed circularly with a Gaussian
-//!    (σ = [`AxesParams::smoothing_deg`]) and its highest bin refined by the weighted circular
+//!    (σ = [`AxesConfig::smoothing_deg`]) and its highest bin refined by the weighted circular
 //!    mean (of 4θ, so that it wraps at the 90° period) of the samples within
-//!    [`AxesParams::refine_window_deg`]. Gradients of a rasterised wall are still biased towards
+//!    [`AxesConfig::refine_window_deg`]. Gradients of a rasterised wall are still biased towards
 //!    the grid axes (a wall at 5° is a staircase of long flat steps), so this is good to a few
 //!    degrees only.
 //! 5. **Projection-profile refinement** (as in document deskewing): for candidate angles within
 //!    the window around the coarse peak, the boundary samples are projected onto both axis normals
 //!    and binned at one cell (linear splatting). Straight walls pile up in few bins when the
 //!    candidate is parallel to them, so the sum of squared bin counts peaks at the true angle; the
-//!    best candidate (a scan at 5 × [`AxesParams::refine_step_deg`], then one at the step around
+//!    best candidate (a scan at 5 × [`AxesConfig::refine_step_deg`], then one at the step around
 //!    its best) is refined by a parabola through its neighbours. This uses whole walls, metres long, instead of local gradients, and lands
 //!    within a few hundredths of a degree on clean plans.
 //!
@@ -48,7 +48,7 @@ use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
 /// How [`main_axes_with`] finds the axes. The defaults suit maps of 2–10 cm per cell.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
-pub struct AxesParams {
+pub struct AxesConfig {
     /// σ of the Gaussian that smooths the obstacle indicator before differentiation, in cells.
     /// Default 2.0.
     pub blur_sigma_cells: f64,
@@ -67,9 +67,9 @@ pub struct AxesParams {
     pub max_samples: usize,
 }
 
-impl Default for AxesParams {
+impl Default for AxesConfig {
     fn default() -> Self {
-        AxesParams {
+        AxesConfig {
             blur_sigma_cells: 2.0,
             bins: 360,
             smoothing_deg: 1.0,
@@ -137,9 +137,9 @@ pub fn fold_quarter(angle: f64) -> f64 {
     a
 }
 
-/// The main axes of a grid with the default [`AxesParams`].
+/// The main axes of a grid with the default [`AxesConfig`].
 pub fn main_axes(grid: &OccupancyGrid) -> MainAxes {
-    main_axes_with(grid, &AxesParams::default())
+    main_axes_with(grid, &AxesConfig::default())
 }
 
 /// The main axes of a grid.
@@ -149,7 +149,7 @@ pub fn main_axes(grid: &OccupancyGrid) -> MainAxes {
 /// direction (a quarter more `strength`) wins; on a tie, the occupied cells. Occupied cells usually are the walls; but where a map draws its
 /// walls in the unknown grey (ipa office, a third of the GDC floor), a few hundred occupied
 /// specks of clutter would outvote the building, while the free space's edge still runs along it.
-pub fn main_axes_with(grid: &OccupancyGrid, params: &AxesParams) -> MainAxes {
+pub fn main_axes_with(grid: &OccupancyGrid, params: &AxesConfig) -> MainAxes {
     let geo = grid.geometry();
     let data = grid.data();
     let occupied = without_specks(geo, |i| {
@@ -240,7 +240,7 @@ struct Sample {
 fn boundary_orientations(
     geo: &GridGeometry,
     is_obstacle: impl Fn(usize) -> bool,
-    params: &AxesParams,
+    params: &AxesConfig,
 ) -> Vec<Sample> {
     let (w, h) = (geo.width, geo.height);
     let mut cells: Vec<u32> = Vec::new();
@@ -305,7 +305,7 @@ fn boundary_orientations(
 }
 
 /// The refined peak of the folded orientation histogram.
-fn peak_of(samples: &[Sample], params: &AxesParams) -> MainAxes {
+fn peak_of(samples: &[Sample], params: &AxesConfig) -> MainAxes {
     let total: f64 = samples.iter().map(|s| s.weight).sum();
     if samples.is_empty() || total <= 0.0 {
         return MainAxes::GRID;
@@ -370,7 +370,7 @@ fn peak_of(samples: &[Sample], params: &AxesParams) -> MainAxes {
 /// (onto both axis normals) are sharpest. A rough scan over the window at 12.5 × the step (on a
 /// subset of the samples), then a fine scan at the step around its best, then a parabola through
 /// the best fine score.
-fn refine_by_projection(samples: &[Sample], coarse: f64, params: &AxesParams) -> f64 {
+fn refine_by_projection(samples: &[Sample], coarse: f64, params: &AxesConfig) -> f64 {
     let all: Vec<(f64, f64, f64)> = samples.iter().map(|s| (s.x, s.y, s.weight)).collect();
     // The rough scan over the whole window needs fewer points than the fine one.
     let stride = all.len().div_ceil(ROUGH_SCAN_SAMPLES).max(1);

@@ -30,7 +30,7 @@ pub mod variant;
 pub mod warnings;
 
 pub use ascii::{AsciiMap, parse_ascii_map, write_ascii_map};
-pub use axes::{AxesParams, MainAxes, main_axes};
+pub use axes::{AxesConfig, MainAxes, main_axes};
 pub use clearance::MainAxisClearance;
 pub use error::MapError;
 pub use generate::{Office, OfficeParams, OfficeParamsError, generate_office};
@@ -44,7 +44,7 @@ pub use mapserver::{
     parse_map_yaml, save_map,
 };
 pub use segmentation::{
-    ClassCounts, PassageClass, Segmentation, SegmentationLayers, SegmentationParams,
-    SegmentationParamsError,
+    ClassCounts, PassageClass, Segmentation, SegmentationConfig, SegmentationConfigError,
+    SegmentationLayers,
 };
 pub use warnings::map_warnings;

@@ -10,7 +10,7 @@
 //!
 //! 1. **Main axes** of the map ([`crate::axes`]).
 //! 2. **What bounds free space.** Occupied and unknown cells, except blobs smaller than
-//!    [`SegmentationParams::min_obstacle_m2`]: a speck of SLAM noise or a chair leg must not cut a
+//!    [`SegmentationConfig::min_obstacle_m2`]: a speck of SLAM noise or a chair leg must not cut a
 //!    room in two (step 3 measures along whole lines, so one speck would shadow a row and a column
 //!    of the room).
 //! 3. **Main-axis spans** of every free cell ([`crate::clearance`]): the wall-to-wall free extent
@@ -35,7 +35,7 @@
 //!    disc and stays free; the patch in front of a door holds only a corridor-wide disc — the
 //!    door's narrow cells keep it from bulging through the door — and takes the corridor's class,
 //!    narrow passage included when the corridor itself is narrow.
-//! 6. **Cover by discs** (optional, off by default: [`SegmentationParams::cover_by_discs`]; the
+//! 6. **Cover by discs** (optional, off by default: [`SegmentationConfig::cover_by_discs`]; the
 //!    distance transform raises). Furniture and clutter that survive step 2 still cut spans, and
 //!    can break an open area or a corridor into stripes of narrow cells.
 //!    A cell that lies inside a free disc wider than `narrow_max_m` is not in a narrow passage,
@@ -43,11 +43,11 @@
 //!    transform `d` (step-2 obstacles and the map border), the cells covered by such discs are a
 //!    morphological opening of free space: the cells within `T/2` of the centres whose free disc
 //!    is wider than `T` — one more distance transform, to that centre set, so still linear. Cells
-//!    count as covered only [`SegmentationParams::cover_margin_m`] inside that union, so that the
+//!    count as covered only [`SegmentationConfig::cover_margin_m`] inside that union, so that the
 //!    discs of a room or corridor cannot reach into a door opening — which holds for doors up to
 //!    about 1.1 m in walls one or two cells thick; wider doors in thin walls get covered, which
 //!    is why the step is off by default (on the shared maps, steps 2, 3 and 5 leave few stripes).
-//! 7. **Pockets.** Free cells that no free disc [`SegmentationParams::pocket_width_m`] wide covers
+//! 7. **Pockets.** Free cells that no free disc [`SegmentationConfig::pocket_width_m`] wide covers
 //!    are not places a robot can be: on SLAM maps they are the ragged edges of walls and the
 //!    laser rays fanning into unknown space. Classified by their spans they would outline every
 //!    room in narrow passage; instead they take the class of the nearest wider free space.
@@ -61,14 +61,14 @@
 //!
 //! Spans are measured along the two main axes only, so a corridor running diagonally to them
 //! (at 45°) reads √2 times its width. Most buildings have one pair of main axes; where a wing is
-//! rotated against the rest, segment it with [`SegmentationParams::axis_angle_deg`] set to its
+//! rotated against the rest, segment it with [`SegmentationConfig::axis_angle_deg`] set to its
 //! own axes.
 
 mod params;
 mod steps;
 
 pub use params::{
-    ClassCounts, PassageClass, SegmentationParams, SegmentationParamsError, WIDTH_EPSILON_M,
+    ClassCounts, PassageClass, SegmentationConfig, SegmentationConfigError, WIDTH_EPSILON_M,
 };
 pub use steps::disc_cover;
 
@@ -93,7 +93,7 @@ pub struct SegmentationLayers {
 pub struct Segmentation {
     geometry: GridGeometry,
     axes: MainAxes,
-    params: SegmentationParams,
+    params: SegmentationConfig,
     /// [`PassageClass::code`] per cell, 0 for cells without a class; row-major.
     codes: Vec<u8>,
     counts: ClassCounts,
@@ -107,8 +107,8 @@ impl Segmentation {
     /// [`Segmentation::layers`] and [`Segmentation::from_layers`] to keep them.
     pub fn compute(
         grid: &OccupancyGrid,
-        params: &SegmentationParams,
-    ) -> Result<Segmentation, SegmentationParamsError> {
+        params: &SegmentationConfig,
+    ) -> Result<Segmentation, SegmentationConfigError> {
         params.validate()?;
         let geometry = *grid.geometry();
         let blocking = steps::blocking_mask(grid, Self::min_obstacle_cells(&geometry, params));
@@ -125,8 +125,8 @@ impl Segmentation {
     /// The layers of steps 1–3 and the distance transform.
     pub fn layers(
         grid: &OccupancyGrid,
-        params: &SegmentationParams,
-    ) -> Result<SegmentationLayers, SegmentationParamsError> {
+        params: &SegmentationConfig,
+    ) -> Result<SegmentationLayers, SegmentationConfigError> {
         params.validate()?;
         let geometry = *grid.geometry();
         let blocking = steps::blocking_mask(grid, Self::min_obstacle_cells(&geometry, params));
@@ -147,8 +147,8 @@ impl Segmentation {
     pub fn from_layers(
         grid: &OccupancyGrid,
         layers: &SegmentationLayers,
-        params: &SegmentationParams,
-    ) -> Result<Segmentation, SegmentationParamsError> {
+        params: &SegmentationConfig,
+    ) -> Result<Segmentation, SegmentationConfigError> {
         params.validate()?;
         let geometry = *grid.geometry();
         assert!(
@@ -174,7 +174,7 @@ impl Segmentation {
     }
 
     /// The main axes `params` asks for: the fixed angle, or the estimate.
-    pub fn axes_for(grid: &OccupancyGrid, params: &SegmentationParams) -> MainAxes {
+    pub fn axes_for(grid: &OccupancyGrid, params: &SegmentationConfig) -> MainAxes {
         match params.axis_angle_deg {
             Some(deg) => MainAxes::at(deg.to_radians()),
             None => main_axes_with(grid, &params.axes),
@@ -186,7 +186,7 @@ impl Segmentation {
         geometry: GridGeometry,
         axes: MainAxes,
         blocking: &[bool],
-        params: &SegmentationParams,
+        params: &SegmentationConfig,
     ) -> MainAxisClearance {
         let mut clearance = MainAxisClearance::new(geometry, axes, |i| !blocking[i]);
         if params.span_smoothing_m > 0.0 {
@@ -195,7 +195,7 @@ impl Segmentation {
         clearance
     }
 
-    fn min_obstacle_cells(geo: &GridGeometry, params: &SegmentationParams) -> usize {
+    fn min_obstacle_cells(geo: &GridGeometry, params: &SegmentationConfig) -> usize {
         let cells = params.min_obstacle_m2 / (geo.resolution * geo.resolution);
         cells.ceil().min(usize::MAX as f64) as usize
     }
@@ -204,7 +204,7 @@ impl Segmentation {
     fn span_codes(
         grid: &OccupancyGrid,
         clearance: &MainAxisClearance,
-        params: &SegmentationParams,
+        params: &SegmentationConfig,
     ) -> Vec<u8> {
         grid.data()
             .iter()
@@ -224,7 +224,7 @@ impl Segmentation {
         geo: &GridGeometry,
         blocking: &[bool],
         distance: &DistanceField,
-        params: &SegmentationParams,
+        params: &SegmentationConfig,
         codes: &mut [u8],
     ) {
         if params.region_check {
@@ -241,7 +241,7 @@ impl Segmentation {
     fn finish(
         geometry: GridGeometry,
         axes: MainAxes,
-        params: SegmentationParams,
+        params: SegmentationConfig,
         codes: Vec<u8>,
     ) -> Segmentation {
         let mut counts = ClassCounts::default();
@@ -267,7 +267,7 @@ impl Segmentation {
         self.axes
     }
 
-    pub fn params(&self) -> &SegmentationParams {
+    pub fn params(&self) -> &SegmentationConfig {
         &self.params
     }
 

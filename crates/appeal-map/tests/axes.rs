@@ -3,7 +3,7 @@
 mod common;
 
 use appeal_core::Pose2;
-use appeal_map::axes::{AxesParams, fold_quarter, main_axes_with};
+use appeal_map::axes::{AxesConfig, fold_quarter, main_axes_with};
 use appeal_map::{Cell, Occupancy, OccupancyGrid, main_axes};
 
 fn error_deg(grid: &OccupancyGrid, truth_deg: f64) -> f64 {
@@ -73,7 +73,7 @@ fn origin_yaw_turns_world_angles_not_grid_angles() {
 
 #[test]
 fn coarse_estimate_alone_is_within_a_few_degrees() {
-    let p = AxesParams {
+    let p = AxesConfig {
         refine_step_deg: 0.0,
         ..Default::default()
     };

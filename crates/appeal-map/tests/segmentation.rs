@@ -6,14 +6,14 @@ mod common;
 use appeal_core::{Pose2, Vec2};
 use appeal_map::distance::{DistanceField, Obstacles};
 use appeal_map::{
-    Cell, MainAxes, Occupancy, OccupancyGrid, PassageClass, Segmentation, SegmentationParams,
+    Cell, MainAxes, Occupancy, OccupancyGrid, PassageClass, Segmentation, SegmentationConfig,
     main_axes,
 };
 use proptest::prelude::*;
 
 fn check_landmarks(angle_deg: f64) {
     let (grid, building) = common::office(angle_deg.to_radians(), 0.05);
-    let seg = Segmentation::compute(&grid, &SegmentationParams::default()).unwrap();
+    let seg = Segmentation::compute(&grid, &SegmentationConfig::default()).unwrap();
     let mut wrong = Vec::new();
     for (name, b, want) in common::landmarks() {
         let p = building.transform_point(b);
@@ -44,7 +44,7 @@ fn rotated_office_has_rotated_axes_and_the_same_classes() {
 #[test]
 fn area_shares_are_plausible() {
     let (grid, _) = common::office(0.0, 0.05);
-    let seg = Segmentation::compute(&grid, &SegmentationParams::default()).unwrap();
+    let seg = Segmentation::compute(&grid, &SegmentationConfig::default()).unwrap();
     let c = seg.counts();
     assert_eq!(c.total(), grid.counts().free);
     // Rooms and the hall dominate, the corridor is a strip, doors and the narrow end are small.
@@ -58,7 +58,7 @@ fn area_shares_are_plausible() {
 #[test]
 fn without_region_check_the_patch_before_a_door_sees_through_it() {
     let (grid, building) = common::office(0.0, 0.05);
-    let params = SegmentationParams {
+    let params = SegmentationConfig {
         region_check: false,
         ..Default::default()
     };
@@ -80,7 +80,7 @@ fn pockets_take_the_class_of_the_wider_space_next_to_them() {
     for x in (2..100).step_by(4) {
         grid.set(Cell::new(x, 81), Occupancy::Free); // notch into the top wall
     }
-    let seg = Segmentation::compute(&grid, &SegmentationParams::default()).unwrap();
+    let seg = Segmentation::compute(&grid, &SegmentationConfig::default()).unwrap();
     assert_eq!(seg.class_at(Cell::new(51, 81)), None);
     assert_eq!(
         seg.class_at(Cell::new(50, 40)),
@@ -93,7 +93,7 @@ fn pockets_take_the_class_of_the_wider_space_next_to_them() {
             "{x}"
         );
     }
-    let off = SegmentationParams {
+    let off = SegmentationConfig {
         pocket_width_m: 0.0,
         ..Default::default()
     };
@@ -120,13 +120,13 @@ fn a_corridor_near_the_threshold_is_not_striped() {
         grid.set(Cell::new(x, 32), Occupancy::Free);
         grid.set(Cell::new(x, 33), Occupancy::Free);
     }
-    let classes_with = |p: SegmentationParams| -> std::collections::BTreeSet<PassageClass> {
+    let classes_with = |p: SegmentationConfig| -> std::collections::BTreeSet<PassageClass> {
         let seg = Segmentation::compute(&grid, &p).unwrap();
         (20..280)
             .filter_map(|x| seg.class_at(Cell::new(x, 20)))
             .collect()
     };
-    let no_region = SegmentationParams {
+    let no_region = SegmentationConfig {
         region_check: false,
         ..Default::default()
     };
@@ -135,7 +135,7 @@ fn a_corridor_near_the_threshold_is_not_striped() {
         1,
         "the sigma filter alone smooths it"
     );
-    let raw = SegmentationParams {
+    let raw = SegmentationConfig {
         span_smoothing_m: 0.0,
         ..no_region
     };
@@ -149,7 +149,7 @@ fn a_corridor_near_the_threshold_is_not_striped() {
 #[test]
 fn fixed_axes_override_the_estimate() {
     let (grid, _) = common::office(0.0, 0.05);
-    let params = SegmentationParams {
+    let params = SegmentationConfig {
         axis_angle_deg: Some(30.0),
         ..Default::default()
     };
@@ -160,14 +160,14 @@ fn fixed_axes_override_the_estimate() {
 #[test]
 fn map_without_obstacles_is_all_free_passage() {
     let grid = OccupancyGrid::filled(200, 150, 0.05, Pose2::IDENTITY, Occupancy::Free);
-    let seg = Segmentation::compute(&grid, &SegmentationParams::default()).unwrap();
+    let seg = Segmentation::compute(&grid, &SegmentationConfig::default()).unwrap();
     assert_eq!(seg.axes(), MainAxes::GRID);
     assert_eq!(seg.counts().free_passage, 200 * 150);
 }
 
 #[test]
 fn tiny_maps() {
-    let p = SegmentationParams::default();
+    let p = SegmentationConfig::default();
     let empty = OccupancyGrid::filled(0, 0, 0.05, Pose2::IDENTITY, Occupancy::Free);
     assert_eq!(
         Segmentation::compute(&empty, &p).unwrap().counts().total(),
@@ -197,7 +197,7 @@ fn tiny_maps() {
 #[test]
 fn path_counters_count_classes_along_cells() {
     let (grid, building) = common::office(0.0, 0.05);
-    let seg = Segmentation::compute(&grid, &SegmentationParams::default()).unwrap();
+    let seg = Segmentation::compute(&grid, &SegmentationConfig::default()).unwrap();
     // From room 1's centre down through its door into the corridor: 2.9 m in 5 cm steps.
     let cells: Vec<Cell> = (0..=58)
         .filter_map(|k| {
@@ -217,7 +217,7 @@ fn path_counters_count_classes_along_cells() {
 #[test]
 fn from_layers_equals_compute() {
     let (grid, _) = common::office(0.3, 0.05);
-    let p = SegmentationParams::default();
+    let p = SegmentationConfig::default();
     let a = Segmentation::compute(&grid, &p).unwrap();
     let layers = Segmentation::layers(&grid, &p).unwrap();
     let b = Segmentation::from_layers(&grid, &layers, &p).unwrap();
@@ -234,13 +234,13 @@ fn a_speck_does_not_cut_a_room_but_a_pillar_does() {
         }
     }
     grid.set(Cell::new(60, 70), Occupancy::Occupied); // 0.5 m below the top wall
-    let seg = Segmentation::compute(&grid, &SegmentationParams::default()).unwrap();
+    let seg = Segmentation::compute(&grid, &SegmentationConfig::default()).unwrap();
     assert_eq!(
         seg.class_at(Cell::new(60, 75)),
         Some(PassageClass::FreePassage)
     );
     assert_eq!(seg.class_at(Cell::new(60, 70)), None); // the speck itself has no class
-    let strict = SegmentationParams {
+    let strict = SegmentationConfig {
         min_obstacle_m2: 0.0,
         cover_by_discs: false,
         ..Default::default()
@@ -256,7 +256,7 @@ fn a_speck_does_not_cut_a_room_but_a_pillar_does() {
 #[test]
 fn invalid_params_are_refused() {
     let grid = OccupancyGrid::filled(3, 3, 0.05, Pose2::IDENTITY, Occupancy::Free);
-    let p = SegmentationParams {
+    let p = SegmentationConfig {
         narrow_max_m: 0.0,
         ..Default::default()
     };
@@ -323,7 +323,7 @@ proptest! {
         region_check in any::<bool>(), cover in any::<bool>(),
     ) {
         let grid = random_grid(w, h, seed);
-        let params = SegmentationParams {
+        let params = SegmentationConfig {
             axis_angle_deg: Some(angle.to_degrees()),
             region_check,
             cover_by_discs: cover,

@@ -1,13 +1,13 @@
 //! The segmentation of real maps from `../shared/data/maps` (skipped, with a note, when absent):
 //! main axes of a rotated SLAM map, doors and corridors where a person sees them.
 
-use appeal_map::{Cell, PassageClass, Segmentation, SegmentationParams, load_map};
+use appeal_map::{Cell, PassageClass, Segmentation, SegmentationConfig, load_map};
 
 /// Loads a shared map and segments it with the defaults; `None` when the data is absent.
 fn segment(rel: &str) -> Option<(appeal_map::OccupancyGrid, Segmentation)> {
     let yaml = appeal_testkit::shared_data(rel)?;
     let grid = load_map(&yaml).expect("the shared map loads").grid;
-    let seg = Segmentation::compute(&grid, &SegmentationParams::default()).unwrap();
+    let seg = Segmentation::compute(&grid, &SegmentationConfig::default()).unwrap();
     assert_eq!(
         seg.counts().total(),
         grid.counts().free,

@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 
 use appeal_core::{Pose2, Vec2};
 use appeal_map::{Cell, Occupancy, OccupancyGrid};
-use appeal_mdp::{CostMap, CostMapParams, Move, Policy, PolicySolver, ValueIterationParams};
+use appeal_mdp::{CostMap, CostMapConfig, Move, Policy, PolicySolver, ValueIterationConfig};
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 
 fn load_grid() -> (OccupancyGrid, &'static str) {
@@ -170,7 +170,7 @@ fn cpu_median<T>(runs: usize, mut f: impl FnMut() -> T) -> Duration {
 fn bench(c: &mut Criterion) {
     let (grid, name) = load_grid();
     let t = Instant::now();
-    let cm = Arc::new(CostMap::new(&grid, CostMapParams::default()).unwrap());
+    let cm = Arc::new(CostMap::new(&grid, CostMapConfig::default()).unwrap());
     let build = t.elapsed();
     let (goal, policy) = pick_goal(&cm);
     eprintln!(
@@ -187,7 +187,7 @@ fn bench(c: &mut Criterion) {
 
     // CPU-time medians first (the criterion figures below are wall time).
     let goal_cell = grid.to_cell(goal).unwrap();
-    let build_cpu = cpu_median(5, || CostMap::new(&grid, CostMapParams::default()).unwrap());
+    let build_cpu = cpu_median(5, || CostMap::new(&grid, CostMapConfig::default()).unwrap());
     let ours = cpu_median(15, || PolicySolver::ShortestPath.solve(&cm, goal).unwrap());
     let theirs = cpu_median(5, || {
         pathfinding::directed::dijkstra::dijkstra_all(&goal_cell, |&c: &Cell| {
@@ -208,7 +208,7 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("policy");
     g.sample_size(20).measurement_time(Duration::from_secs(8));
     g.bench_function("cost_map (distance transform + costs)", |b| {
-        b.iter(|| CostMap::new(black_box(&grid), CostMapParams::default()).unwrap())
+        b.iter(|| CostMap::new(black_box(&grid), CostMapConfig::default()).unwrap())
     });
     g.bench_function("shortest_path policy (radix-heap Dijkstra)", |b| {
         b.iter(|| {
@@ -231,7 +231,7 @@ fn bench(c: &mut Criterion) {
 
     let mut g = c.benchmark_group("value_iteration");
     g.sample_size(10).measurement_time(Duration::from_secs(20));
-    let vi = PolicySolver::ValueIteration(ValueIterationParams::default());
+    let vi = PolicySolver::ValueIteration(ValueIterationConfig::default());
     let p = vi.solve(&cm, goal).unwrap();
     eprintln!(
         "value iteration (slip 0.1, warm start, ε 1e-6 m): {} sweeps, residual {:e}",

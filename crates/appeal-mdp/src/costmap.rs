@@ -3,7 +3,7 @@
 //! The MDP's states are the traversable cells; its actions the eight moves, of which a diagonal
 //! one needs both orthogonal neighbours traversable (no corner cutting: the robot would clip the
 //! corner). A move's cost is its length in metres times the mean of the two cells' step-cost
-//! factors ([`CostMapParams`]), so the value of a cell is a clearance-weighted path length.
+//! factors ([`CostMapConfig`]), so the value of a cell is a clearance-weighted path length.
 //!
 //! Internally every per-cell array has a one-cell frame of non-traversable cells, so the solvers'
 //! inner loops add a fixed offset per move and never check bounds; the public API speaks
@@ -16,14 +16,14 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Blocked, ConfigError, Endpoint, PlanError};
 use crate::moves::{DELTA, LENGTH, Move};
-use crate::params::CostMapParams;
+use crate::params::CostMapConfig;
 
 /// What the step costs are made of.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum CostModel {
     /// Clearance from the robot radius on, with the preference for open space.
-    Clearance(CostMapParams),
+    Clearance(CostMapConfig),
     /// Free cells only, every step costing its length (the MovingAI benchmark's setting:
     /// radius 0, costs 1 and √2 per cell, no corner cutting).
     ShortestPath,
@@ -72,7 +72,7 @@ impl CostChange {
 impl CostMap {
     /// The clearance cost map of a grid; computes the distance transform (occupied and unknown
     /// cells are obstacles).
-    pub fn new(grid: &OccupancyGrid, params: CostMapParams) -> Result<Self, ConfigError> {
+    pub fn new(grid: &OccupancyGrid, params: CostMapConfig) -> Result<Self, ConfigError> {
         params.validate()?;
         let dist = DistanceField::from_grid(grid, Obstacles::OccupiedOrUnknown);
         Self::from_distance(grid, &dist, params)
@@ -83,7 +83,7 @@ impl CostMap {
     pub fn from_distance(
         grid: &OccupancyGrid,
         dist: &DistanceField,
-        params: CostMapParams,
+        params: CostMapConfig,
     ) -> Result<Self, ConfigError> {
         params.validate()?;
         let (g, d) = (grid.geometry(), dist.geometry());
@@ -458,7 +458,7 @@ mod tests {
     fn radius_inflates_and_factor_prefers_the_middle() {
         // 1.5 m wide corridor at 0.05 m: walls at rows 0 and 30.
         let g = room(60, 31, 0.05);
-        let cm = CostMap::new(&g, CostMapParams::default()).unwrap();
+        let cm = CostMap::new(&g, CostMapConfig::default()).unwrap();
         assert!(!cm.is_traversable(Cell::new(30, 4))); // 0.2 m from the wall
         assert!(cm.is_traversable(Cell::new(30, 5))); // 0.25 m: exactly the radius
         assert!((cm.factor(Cell::new(30, 5)).unwrap() - 4.0).abs() < 1e-5);
@@ -498,14 +498,14 @@ mod tests {
     #[test]
     fn add_obstacles_matches_a_rebuild() {
         let mut g = room(40, 30, 0.05);
-        let mut cm = CostMap::new(&g, CostMapParams::default()).unwrap();
+        let mut cm = CostMap::new(&g, CostMapConfig::default()).unwrap();
         let new = [Cell::new(20, 15), Cell::new(21, 15), Cell::new(5, 3)];
         let change = cm.add_obstacles(&new);
         assert!(!change.is_empty());
         for &c in &new {
             g.set(c, Occupancy::Occupied);
         }
-        let rebuilt = CostMap::new(&g, CostMapParams::default()).unwrap();
+        let rebuilt = CostMap::new(&g, CostMapConfig::default()).unwrap();
         assert_eq!(cm.half, rebuilt.half);
         assert_eq!(cm.moves, rebuilt.moves);
         assert_eq!(cm.traversable_cells(), rebuilt.traversable_cells());
@@ -517,7 +517,7 @@ mod tests {
         let g = room(20, 20, 0.1);
         let cm = CostMap::new(
             &g,
-            CostMapParams {
+            CostMapConfig {
                 robot_radius: 0.3,
                 ..Default::default()
             },

@@ -7,11 +7,11 @@
 //! planner, after the RHINO planner APPEAL inherits (Thrun et al.):
 //!
 //! - [`CostMap`]: the grid inflated by the robot radius, with step costs that prefer clearance
-//!   from walls ([`CostMapParams`]); or the plain shortest-path map of the MovingAI benchmarks.
+//!   from walls ([`CostMapConfig`]); or the plain shortest-path map of the MovingAI benchmarks.
 //! - [`PolicySolver`]: the MDP's solution for a goal — exact Dijkstra for deterministic moves
 //!   (the default; a bucket queue over values quantised to half a cell, which is exact because
 //!   no move is cheaper than a cell), Gauss–Seidel value iteration when moves slip
-//!   ([`ValueIterationParams`]). Both give a [`Policy`].
+//!   ([`ValueIterationConfig`]). Both give a [`Policy`].
 //! - [`Policy`]: value and action per cell; [`Policy::path_from`] follows it from any start to a
 //!   smoothed world-frame [`Path`] with arc-length queries; [`Policy::add_obstacles`] repairs it
 //!   when the laser shows an unexpected obstacle.
@@ -43,7 +43,7 @@ pub use costmap::{CostChange, CostMap, CostModel};
 pub use dijkstra::RepairStats;
 pub use error::{Blocked, ConfigError, Endpoint, PlanError};
 pub use moves::Move;
-pub use params::{CostMapParams, PolicySolver, ValueIterationParams};
+pub use params::{CostMapConfig, PolicySolver, ValueIterationConfig};
 pub use path::Path;
 pub use policy::{Policy, Replan};
 pub use value_iteration::SweepStats;

@@ -19,7 +19,7 @@ use crate::error::ConfigError;
 /// et al., 1998), which APPEAL inherits. Cells with `d < r` are not traversable.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
-pub struct CostMapParams {
+pub struct CostMapConfig {
     /// Robot radius `r`, metres (default 0.25: a Pioneer II is about 0.45 m wide, plus margin).
     pub robot_radius: f64,
     /// Clearance `c_pref` from which on a cell costs no more than its length, metres (default 0.8).
@@ -28,9 +28,9 @@ pub struct CostMapParams {
     pub clearance_weight: f64,
 }
 
-impl Default for CostMapParams {
+impl Default for CostMapConfig {
     fn default() -> Self {
-        CostMapParams {
+        CostMapConfig {
             robot_radius: 0.25,
             preferred_clearance: 0.8,
             clearance_weight: 3.0,
@@ -38,7 +38,7 @@ impl Default for CostMapParams {
     }
 }
 
-impl CostMapParams {
+impl CostMapConfig {
     /// Checks every field once; the cost map only accepts validated parameters.
     pub fn validate(&self) -> Result<(), ConfigError> {
         let bad = |field: &'static str, value: f64, expected: &'static str| {
@@ -87,7 +87,7 @@ impl CostMapParams {
 /// Value iteration for the stochastic action model.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
-pub struct ValueIterationParams {
+pub struct ValueIterationConfig {
     /// Probability that a move ends in one of the two neighbouring directions instead (split
     /// evenly), in [0, 1). A slip into a blocked cell leaves the robot where it was, having paid
     /// for the step. Default 0.1.
@@ -102,9 +102,9 @@ pub struct ValueIterationParams {
     pub warm_start: bool,
 }
 
-impl Default for ValueIterationParams {
+impl Default for ValueIterationConfig {
     fn default() -> Self {
-        ValueIterationParams {
+        ValueIterationConfig {
             slip: 0.1,
             epsilon: 1e-6,
             max_sweeps: 100_000,
@@ -113,7 +113,7 @@ impl Default for ValueIterationParams {
     }
 }
 
-impl ValueIterationParams {
+impl ValueIterationConfig {
     pub fn validate(&self) -> Result<(), ConfigError> {
         if !(self.slip.is_finite() && (0.0..1.0).contains(&self.slip)) {
             return Err(ConfigError::Invalid {
@@ -154,7 +154,7 @@ impl ValueIterationParams {
 /// that; in open space and in corridors wider than the preferred clearance the paths coincide.
 ///
 /// As a config section: `solver = "shortest"` (default) or `solver = "value-iteration"` with the
-/// [`ValueIterationParams`] fields beside it.
+/// [`ValueIterationConfig`] fields beside it.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, rename_all = "kebab-case", tag = "solver")]
 pub enum PolicySolver {
@@ -164,7 +164,7 @@ pub enum PolicySolver {
     ShortestPath,
     /// Slipping moves: Gauss–Seidel value iteration.
     #[serde(alias = "value_iteration")]
-    ValueIteration(ValueIterationParams),
+    ValueIteration(ValueIterationConfig),
 }
 
 impl PolicySolver {
@@ -182,7 +182,7 @@ mod tests {
 
     #[test]
     fn factor_is_one_plus_weight_at_radius_and_one_from_preferred_clearance() {
-        let p = CostMapParams::default();
+        let p = CostMapConfig::default();
         p.validate().unwrap();
         assert_eq!(p.factor(0.2), None);
         assert!((p.factor(0.25).unwrap() - 4.0).abs() < 1e-12);
@@ -196,13 +196,13 @@ mod tests {
 
     #[test]
     fn validation_names_the_field() {
-        let p = CostMapParams {
+        let p = CostMapConfig {
             preferred_clearance: 0.1,
             ..Default::default()
         };
         let e = p.validate().unwrap_err().to_string();
         assert!(e.contains("preferred_clearance"), "{e}");
-        let v = ValueIterationParams {
+        let v = ValueIterationConfig {
             slip: 1.0,
             ..Default::default()
         };
@@ -211,15 +211,15 @@ mod tests {
 
     #[test]
     fn serde_defaults_and_unknown_fields() {
-        let p: CostMapParams = serde_json::from_str(r#"{"robot_radius": 0.3}"#).unwrap();
+        let p: CostMapConfig = serde_json::from_str(r#"{"robot_radius": 0.3}"#).unwrap();
         assert_eq!(p.robot_radius, 0.3);
         assert_eq!(p.preferred_clearance, 0.8);
-        assert!(serde_json::from_str::<CostMapParams>(r#"{"radius": 0.3}"#).is_err());
+        assert!(serde_json::from_str::<CostMapConfig>(r#"{"radius": 0.3}"#).is_err());
         let s: PolicySolver =
             serde_json::from_str(r#"{"solver": "value_iteration", "slip": 0.2}"#).unwrap();
         assert_eq!(
             s,
-            PolicySolver::ValueIteration(ValueIterationParams {
+            PolicySolver::ValueIteration(ValueIterationConfig {
                 slip: 0.2,
                 ..Default::default()
             })

@@ -25,7 +25,7 @@
 use crate::costmap::CostMap;
 use crate::error::PlanError;
 use crate::moves::NO_MOVE;
-use crate::params::ValueIterationParams;
+use crate::params::ValueIterationConfig;
 
 /// What value iteration did.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -81,7 +81,7 @@ fn best_action(cm: &CostMap, p: usize, slip: f64, values: &[f64]) -> (f64, u8) {
 pub(crate) fn solve(
     cm: &CostMap,
     goal: usize,
-    params: &ValueIterationParams,
+    params: &ValueIterationConfig,
     values: &mut [f64],
     actions: &mut [u8],
 ) -> Result<SweepStats, PlanError> {

@@ -8,7 +8,7 @@ use std::sync::Arc;
 
 use appeal_core::{Pose2, Vec2};
 use appeal_map::{Cell, Occupancy, OccupancyGrid};
-use appeal_mdp::{CostMap, CostMapParams, Move, Policy, PolicySolver, ValueIterationParams};
+use appeal_mdp::{CostMap, CostMapConfig, Move, Policy, PolicySolver, ValueIterationConfig};
 use proptest::prelude::*;
 
 /// A random map: a room with scattered blocks, from a seed (xorshift, so shrinking is simple).
@@ -44,7 +44,7 @@ fn cost_map(g: &OccupancyGrid, clearance: bool) -> Arc<CostMap> {
     Arc::new(if clearance {
         CostMap::new(
             g,
-            CostMapParams {
+            CostMapConfig {
                 robot_radius: 0.1,
                 preferred_clearance: 0.4,
                 clearance_weight: 3.0,
@@ -173,10 +173,10 @@ proptest! {
         let Some(goal) = pick_cell(&cm, pick) else { return Ok(()) };
         let gp = g.to_world(goal);
         let det = PolicySolver::ShortestPath.solve(&cm, gp).unwrap();
-        let cold = ValueIterationParams { slip: 0.0, epsilon: 1e-12, warm_start: false, ..Default::default() };
+        let cold = ValueIterationConfig { slip: 0.0, epsilon: 1e-12, warm_start: false, ..Default::default() };
         let vi0 = PolicySolver::ValueIteration(cold).solve(&cm, gp).unwrap();
-        let vis = PolicySolver::ValueIteration(ValueIterationParams { slip, epsilon: 1e-10, ..Default::default() }).solve(&cm, gp).unwrap();
-        let vis_cold = PolicySolver::ValueIteration(ValueIterationParams { slip, epsilon: 1e-10, warm_start: false, ..Default::default() }).solve(&cm, gp).unwrap();
+        let vis = PolicySolver::ValueIteration(ValueIterationConfig { slip, epsilon: 1e-10, ..Default::default() }).solve(&cm, gp).unwrap();
+        let vis_cold = PolicySolver::ValueIteration(ValueIterationConfig { slip, epsilon: 1e-10, warm_start: false, ..Default::default() }).solve(&cm, gp).unwrap();
         for c in cells(&g) {
             match (det.value(c), vi0.value(c), vis.value(c), vis_cold.value(c)) {
                 (Some(a), Some(b), Some(s), Some(sc)) => {

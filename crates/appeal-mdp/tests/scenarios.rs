@@ -8,15 +8,15 @@ use std::sync::Arc;
 use appeal_core::Vec2;
 use appeal_map::{Cell, Occupancy};
 use appeal_mdp::{
-    Blocked, CostMap, CostMapParams, Endpoint, PlanError, PolicySolver, Replan,
-    ValueIterationParams,
+    Blocked, CostMap, CostMapConfig, Endpoint, PlanError, PolicySolver, Replan,
+    ValueIterationConfig,
 };
 use common::{fill, find, grid, room};
 
 const RES: f64 = 0.05;
 
 fn clearance_map(g: &appeal_map::OccupancyGrid) -> Arc<CostMap> {
-    Arc::new(CostMap::new(g, CostMapParams::default()).unwrap())
+    Arc::new(CostMap::new(g, CostMapConfig::default()).unwrap())
 }
 
 #[test]
@@ -41,7 +41,7 @@ fn corridor_path_moves_to_the_middle_while_shortest_path_hugs_the_wall() {
     let plain = Arc::new(
         CostMap::new(
             &g,
-            CostMapParams {
+            CostMapConfig {
                 clearance_weight: 0.0,
                 ..Default::default()
             },
@@ -124,7 +124,7 @@ fn goals_in_and_near_obstacles_name_the_nearest_usable_point() {
     let cm = Arc::new(
         CostMap::new(
             &g,
-            CostMapParams {
+            CostMapConfig {
                 robot_radius: 0.1,
                 preferred_clearance: 0.2,
                 clearance_weight: 1.0,
@@ -157,7 +157,7 @@ fn goals_in_and_near_obstacles_name_the_nearest_usable_point() {
     let tight = Arc::new(
         CostMap::new(
             &g,
-            CostMapParams {
+            CostMapConfig {
                 robot_radius: 0.15,
                 preferred_clearance: 0.2,
                 clearance_weight: 1.0,
@@ -287,7 +287,7 @@ fn slipping_moves_avoid_the_narrow_slit() {
     let cm = Arc::new(CostMap::shortest_path(&g).unwrap());
     let (start, goal) = (find(&rows, 'S', 1.0), find(&rows, 'G', 1.0));
     let det = PolicySolver::ShortestPath.solve(&cm, goal).unwrap();
-    let slip = PolicySolver::ValueIteration(ValueIterationParams {
+    let slip = PolicySolver::ValueIteration(ValueIterationConfig {
         slip: 0.3,
         epsilon: 1e-9,
         ..Default::default()

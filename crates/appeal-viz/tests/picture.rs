@@ -1,7 +1,7 @@
 //! MapPicture: scaling, the world→pixel transform, marks, text and saving.
 
 use appeal_core::{Pose2, Vec2};
-use appeal_map::{Cell, Occupancy, OccupancyGrid, Segmentation, SegmentationParams};
+use appeal_map::{Cell, Occupancy, OccupancyGrid, Segmentation, SegmentationConfig};
 use appeal_viz::{
     Bar, Colour, Corner, LegendEntry, MapPicture, Scale, Stroke, VizError, bar_chart_with_errors,
     occupancy_layer,
@@ -142,7 +142,7 @@ fn segmentation_picture_has_the_three_classes_and_saves() {
             g.set(Cell::new(80, y), Occupancy::Occupied);
         }
     }
-    let seg = Segmentation::compute(&g, &SegmentationParams::default()).unwrap();
+    let seg = Segmentation::compute(&g, &SegmentationConfig::default()).unwrap();
     let p = MapPicture::segmentation(&g, &seg).unwrap();
     let has = |c: Colour| p.image().pixels().any(|px| *px == c.rgb());
     assert!(has(appeal_viz::palette::FREE_PASSAGE));

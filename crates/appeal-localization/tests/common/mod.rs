@@ -8,7 +8,7 @@ use appeal_core::{Pose2, Vec2};
 use appeal_localization::{Estimate, MonteCarloLocalizer};
 use appeal_map::distance::{DistanceField, Obstacles};
 use appeal_map::{OccupancyGrid, OfficeParams, generate_office};
-use appeal_mdp::{CostMap, CostMapParams, PolicySolver};
+use appeal_mdp::{CostMap, CostMapConfig, PolicySolver};
 use appeal_sim::{NoiseConfig, SimConfig, SimRobot};
 use std::sync::Arc;
 use std::time::Duration;
@@ -39,7 +39,7 @@ pub fn office_of(map: OccupancyGrid, goals: Vec<Vec2>, sim: &SimConfig) -> Offic
     let mut c = BehaviourConfig::default();
     c.dwa = c.dwa.limited_to(sim.robot.v_max, sim.robot.omega_max());
     let ctx = BehaviourContext::new(&map, c).unwrap();
-    let costmap = Arc::new(CostMap::new(&map, CostMapParams::default()).unwrap());
+    let costmap = Arc::new(CostMap::new(&map, CostMapConfig::default()).unwrap());
     Office {
         map,
         field,

@@ -1,6 +1,6 @@
 //! The vocabulary of the segmentation: classes, thresholds, counts.
 
-use crate::axes::AxesParams;
+use crate::axes::AxesConfig;
 use serde::{Deserialize, Serialize};
 
 /// The three classes of Figure 3, ordered from the tightest to the most open.
@@ -52,11 +52,11 @@ impl std::fmt::Display for PassageClass {
     }
 }
 
-/// Thresholds and options of the segmentation. Validate with [`SegmentationParams::validate`]
+/// Thresholds and options of the segmentation. Validate with [`SegmentationConfig::validate`]
 /// (every constructor of [`Segmentation`](super::Segmentation) does).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
-pub struct SegmentationParams {
+pub struct SegmentationConfig {
     /// Cells whose effective width is at most this are narrow passages, metres. Default 1.3:
     /// doors (0.8–1.2 m) and corridors a robot cannot comfortably pass a person in.
     pub narrow_max_m: f64,
@@ -93,12 +93,12 @@ pub struct SegmentationParams {
     /// them. Default none.
     pub axis_angle_deg: Option<f64>,
     /// How the main axes are estimated.
-    pub axes: AxesParams,
+    pub axes: AxesConfig,
 }
 
-impl Default for SegmentationParams {
+impl Default for SegmentationConfig {
     fn default() -> Self {
-        SegmentationParams {
+        SegmentationConfig {
             narrow_max_m: 1.3,
             passage_max_m: 2.8,
             min_obstacle_m2: 0.05,
@@ -109,14 +109,14 @@ impl Default for SegmentationParams {
             region_check: true,
             pocket_width_m: 0.3,
             axis_angle_deg: None,
-            axes: AxesParams::default(),
+            axes: AxesConfig::default(),
         }
     }
 }
 
 /// A segmentation parameter that cannot be used.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum SegmentationParamsError {
+pub enum SegmentationConfigError {
     #[error(
         "segmentation parameter `{field}` is {value}: it must be a finite number above 0 (metres)"
     )]
@@ -134,14 +134,14 @@ pub enum SegmentationParamsError {
     },
 }
 
-impl SegmentationParams {
-    pub fn validate(&self) -> Result<(), SegmentationParamsError> {
+impl SegmentationConfig {
+    pub fn validate(&self) -> Result<(), SegmentationConfigError> {
         for (field, value) in [
             ("narrow_max_m", self.narrow_max_m),
             ("passage_max_m", self.passage_max_m),
         ] {
             if !(value.is_finite() && value > 0.0) {
-                return Err(SegmentationParamsError::NotPositive { field, value });
+                return Err(SegmentationConfigError::NotPositive { field, value });
             }
         }
         for (field, value) in [
@@ -152,7 +152,7 @@ impl SegmentationParams {
             ("span_smoothing_tolerance", self.span_smoothing_tolerance),
         ] {
             if !(value.is_finite() && value >= 0.0) {
-                return Err(SegmentationParamsError::Invalid {
+                return Err(SegmentationConfigError::Invalid {
                     field,
                     value,
                     reason: "it must be a finite number, 0 or more",
@@ -160,7 +160,7 @@ impl SegmentationParams {
             }
         }
         if self.narrow_max_m >= self.passage_max_m {
-            return Err(SegmentationParamsError::Unordered {
+            return Err(SegmentationConfigError::Unordered {
                 narrow: self.narrow_max_m,
                 passage: self.passage_max_m,
             });
@@ -168,7 +168,7 @@ impl SegmentationParams {
         if let Some(a) = self.axis_angle_deg
             && !a.is_finite()
         {
-            return Err(SegmentationParamsError::Invalid {
+            return Err(SegmentationConfigError::Invalid {
                 field: "axis_angle_deg",
                 value: a,
                 reason: "it must be a finite angle in degrees",
@@ -204,7 +204,7 @@ impl SegmentationParams {
             ),
         ] {
             if !ok {
-                return Err(SegmentationParamsError::Invalid {
+                return Err(SegmentationConfigError::Invalid {
                     field,
                     value,
                     reason: "out of range (blur 0.3–20 cells, bins 8–36000, smoothing 0–20°, \
@@ -229,7 +229,7 @@ impl SegmentationParams {
     }
 }
 
-/// See [`SegmentationParams::class_of_width`]: 0.1 mm.
+/// See [`SegmentationConfig::class_of_width`]: 0.1 mm.
 pub const WIDTH_EPSILON_M: f64 = 1e-4;
 
 /// Cell counts per passage class.
@@ -268,7 +268,7 @@ mod tests {
 
     #[test]
     fn defaults_are_valid_and_ordered() {
-        let p = SegmentationParams::default();
+        let p = SegmentationConfig::default();
         p.validate().unwrap();
         assert_eq!(p.class_of_width(0.9), PassageClass::NarrowPassage);
         assert_eq!(p.class_of_width(1.3), PassageClass::NarrowPassage);
@@ -279,22 +279,22 @@ mod tests {
 
     #[test]
     fn bad_params_name_the_field() {
-        let p = SegmentationParams {
+        let p = SegmentationConfig {
             narrow_max_m: f64::NAN,
             ..Default::default()
         };
         let e = p.validate().unwrap_err();
         assert!(e.to_string().contains("narrow_max_m"), "{e}");
-        let p = SegmentationParams {
+        let p = SegmentationConfig {
             narrow_max_m: 3.0,
             passage_max_m: 2.0,
             ..Default::default()
         };
         assert!(matches!(
             p.validate(),
-            Err(SegmentationParamsError::Unordered { .. })
+            Err(SegmentationConfigError::Unordered { .. })
         ));
-        let p = SegmentationParams {
+        let p = SegmentationConfig {
             passage_max_m: -1.0,
             ..Default::default()
         };
@@ -304,10 +304,10 @@ mod tests {
                 .to_string()
                 .contains("passage_max_m")
         );
-        let mut p = SegmentationParams::default();
+        let mut p = SegmentationConfig::default();
         p.axes.bins = 0;
         assert!(p.validate().unwrap_err().to_string().contains("axes.bins"));
-        let p = SegmentationParams {
+        let p = SegmentationConfig {
             axis_angle_deg: Some(f64::INFINITY),
             ..Default::default()
         };
@@ -321,10 +321,10 @@ mod tests {
 
     #[test]
     fn params_parse_from_yaml_with_defaults_and_reject_unknown_fields() {
-        let p: SegmentationParams = serde_norway::from_str("narrow_max_m: 1.0\n").unwrap();
+        let p: SegmentationConfig = serde_norway::from_str("narrow_max_m: 1.0\n").unwrap();
         assert_eq!(p.narrow_max_m, 1.0);
         assert_eq!(p.passage_max_m, 2.8);
-        assert!(serde_norway::from_str::<SegmentationParams>("narow_max_m: 1.0\n").is_err());
+        assert!(serde_norway::from_str::<SegmentationConfig>("narow_max_m: 1.0\n").is_err());
     }
 
     #[test]

@@ -1,6 +1,6 @@
 //! The grid operations behind the segmentation's steps (see the parent module's docs).
 
-use super::{NO_CLASS, PassageClass, SegmentationParams};
+use super::{NO_CLASS, PassageClass, SegmentationConfig};
 use crate::distance::edt;
 use crate::{GridGeometry, OccupancyGrid};
 
@@ -126,7 +126,7 @@ fn small_disc_cover(
 pub(super) fn raise_by_disc_cover(
     geo: &GridGeometry,
     distance_cells: &[f32],
-    params: &SegmentationParams,
+    params: &SegmentationConfig,
     codes: &mut [u8],
 ) {
     let narrow = PassageClass::NarrowPassage.code();
@@ -153,7 +153,7 @@ const DONE: u8 = 0x80;
 pub(super) fn cap_regions_by_disc(
     geo: &GridGeometry,
     blocking: &[bool],
-    params: &SegmentationParams,
+    params: &SegmentationConfig,
     codes: &mut [u8],
 ) {
     let narrow = PassageClass::NarrowPassage.code();
@@ -177,7 +177,7 @@ pub(super) fn cap_regions_by_disc(
 fn cap_regions_of(
     geo: &GridGeometry,
     inside: &[f32],
-    params: &SegmentationParams,
+    params: &SegmentationConfig,
     target: u8,
     codes: &mut [u8],
 ) -> bool {
@@ -247,7 +247,7 @@ fn cap_regions_of(
 pub(super) fn fill_pockets(
     geo: &GridGeometry,
     distance_cells: &[f32],
-    params: &SegmentationParams,
+    params: &SegmentationConfig,
     codes: &mut [u8],
 ) {
     let covered = disc_cover(geo, distance_cells, params.pocket_width_m, 0.0);
