@@ -6,20 +6,7 @@ use common::appeal;
 use std::path::PathBuf;
 use std::process::Output;
 
-const TINY: &str = r#"
-name = "tiny"
-seed = 4
-[scenario]
-tour = ["g0", "g2"]
-[collect]
-examples = 40
-tasks_per_episode = 2
-[evaluate]
-methods = ["default", "proj"]
-runs = 3
-[stats]
-resamples = 99
-"#;
+const TINY: &str = common::TINY_EXPERIMENT;
 
 /// `appeal experiment FILE ARGS -o OUT` with `text` as FILE, in a fresh folder: the output, the
 /// experiment file, OUT, and the folder (kept alive).

@@ -2,25 +2,14 @@
 //! at seeded-random moments and resumed, and three shards merged, must write byte for byte the
 //! files of one uninterrupted run. No output holds a wall-clock time, so every file is compared.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command};
 use std::sync::OnceLock;
 use std::time::Duration;
 
-const TINY: &str = r#"
-name = "tiny"
-seed = 4
-[scenario]
-tour = ["g0", "g2"]
-[collect]
-examples = 40
-tasks_per_episode = 2
-[evaluate]
-methods = ["default", "proj"]
-runs = 3
-[stats]
-resamples = 99
-"#;
+const TINY: &str = common::TINY_EXPERIMENT;
 
 fn spawn(args: &[&str]) -> Child {
     Command::new(env!("CARGO_BIN_EXE_appeal"))

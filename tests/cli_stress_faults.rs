@@ -2,31 +2,7 @@
 //! the faults are counted, a bad FAULTS.toml is refused with the file and the field named.
 
 mod common;
-use common::appeal;
-
-use appeal_core::Pose2;
-use appeal_map::{Cell, Occupancy, OccupancyGrid, SaveOptions, save_map};
-use std::path::{Path, PathBuf};
-
-/// A 6 m × 4 m room and a 4 m × 4 m room joined by a 1 m door, at 5 cm.
-fn write_map(dir: &Path) -> PathBuf {
-    let mut g = OccupancyGrid::filled(220, 100, 0.05, Pose2::IDENTITY, Occupancy::Unknown);
-    for y in 5..95 {
-        for x in 5..215 {
-            let wall =
-                y == 5 || y == 94 || x == 5 || x == 214 || (x == 130 && !(40..60).contains(&y));
-            let o = if wall {
-                Occupancy::Occupied
-            } else {
-                Occupancy::Free
-            };
-            g.set(Cell::new(x, y), o);
-        }
-    }
-    let yaml = dir.join("rooms.yaml");
-    save_map(&g, &yaml, &SaveOptions::default()).expect("saves");
-    yaml
-}
+use common::{appeal, write_two_rooms as write_map};
 
 const FAULTS: &str = r#"
 [campaign]

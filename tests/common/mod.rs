@@ -3,9 +3,52 @@
 use std::process::{Command, Output};
 
 /// Runs `appeal ARGS…` and waits for it.
+#[allow(dead_code)]
 pub fn appeal(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_appeal"))
         .args(args)
         .output()
         .expect("the appeal binary runs")
+}
+
+/// A small experiment file (two goals of the bundled office, 40 examples, DEFAULT and PROJ three
+/// times): the smallest that collects, learns, drives and tests.
+#[allow(dead_code)]
+pub const TINY_EXPERIMENT: &str = r#"
+name = "tiny"
+seed = 4
+[scenario]
+tour = ["g0", "g2"]
+[collect]
+examples = 40
+tasks_per_episode = 2
+[evaluate]
+methods = ["default", "proj"]
+runs = 3
+[stats]
+resamples = 99
+"#;
+
+/// Writes `dir/rooms.yaml`: a 6 m × 4 m room and a 4 m × 4 m room joined by a 1 m door, at 5 cm;
+/// unknown around them.
+#[allow(dead_code)]
+pub fn write_two_rooms(dir: &std::path::Path) -> std::path::PathBuf {
+    use appeal_core::Pose2;
+    use appeal_map::{Cell, Occupancy, OccupancyGrid, SaveOptions, save_map};
+    let mut g = OccupancyGrid::filled(220, 100, 0.05, Pose2::IDENTITY, Occupancy::Unknown);
+    for y in 5..95 {
+        for x in 5..215 {
+            let wall =
+                y == 5 || y == 94 || x == 5 || x == 214 || (x == 130 && !(40..60).contains(&y));
+            let o = if wall {
+                Occupancy::Occupied
+            } else {
+                Occupancy::Free
+            };
+            g.set(Cell::new(x, y), o);
+        }
+    }
+    let yaml = dir.join("rooms.yaml");
+    save_map(&g, &yaml, &SaveOptions::default()).expect("saves");
+    yaml
 }

@@ -22,36 +22,11 @@ fn number(x: f64) -> Value {
 
 #[test]
 fn python_mcap_and_rosbags_decode_the_recording_to_appeals_values() {
-    let required = std::env::var("APPEAL_REQUIRE_INTEROP").is_ok_and(|v| v == "1");
-    let Some(python) = std::env::var_os("APPEAL_PYTHON") else {
-        assert!(
-            !required,
-            "APPEAL_REQUIRE_INTEROP=1 but APPEAL_PYTHON is not set"
-        );
-        eprintln!("skipped: set APPEAL_PYTHON to a Python with scripts/interop/requirements.txt");
+    let Some(python) =
+        appeal_testkit::interop_python("mcap, mcap_ros2.decoder, rosbags.rosbag2, numpy")
+    else {
         return;
     };
-    let probe = Command::new(&python)
-        .args([
-            "-c",
-            "import mcap, mcap_ros2.decoder, rosbags.rosbag2, numpy",
-        ])
-        .output();
-    match probe {
-        Ok(out) if out.status.success() => {}
-        other => {
-            let why = match other {
-                Ok(out) => String::from_utf8_lossy(&out.stderr).into_owned(),
-                Err(e) => e.to_string(),
-            };
-            assert!(
-                !required,
-                "APPEAL_PYTHON={python:?} lacks mcap or rosbags: {why}"
-            );
-            eprintln!("skipped: APPEAL_PYTHON={python:?} lacks mcap or rosbags: {why}");
-            return;
-        }
-    }
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("run.mcap");
     let (_, steps) = common::mission(&common::scenario(), Some(&path), RecordOptions::default());

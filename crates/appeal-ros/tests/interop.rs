@@ -92,33 +92,9 @@ fn script() -> PathBuf {
 
 #[test]
 fn rosbags_agrees_with_our_bytes_values_and_definitions() {
-    let required = std::env::var("APPEAL_REQUIRE_INTEROP").is_ok_and(|v| v == "1");
-    let Some(python) = std::env::var_os("APPEAL_PYTHON") else {
-        assert!(
-            !required,
-            "APPEAL_REQUIRE_INTEROP=1 but APPEAL_PYTHON is not set"
-        );
-        eprintln!("skipped: set APPEAL_PYTHON to a Python with scripts/interop/requirements.txt");
+    let Some(python) = appeal_testkit::interop_python("rosbags.typesys, numpy") else {
         return;
     };
-    let probe = Command::new(&python)
-        .args(["-c", "import rosbags.typesys, numpy"])
-        .output();
-    match probe {
-        Ok(out) if out.status.success() => {}
-        other => {
-            let why = match other {
-                Ok(out) => String::from_utf8_lossy(&out.stderr).into_owned(),
-                Err(e) => e.to_string(),
-            };
-            assert!(
-                !required,
-                "APPEAL_PYTHON={python:?} cannot import rosbags: {why}"
-            );
-            eprintln!("skipped: APPEAL_PYTHON={python:?} cannot import rosbags: {why}");
-            return;
-        }
-    }
 
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("appeal-ros-interop");
     std::fs::create_dir_all(&dir).expect("temp dir");

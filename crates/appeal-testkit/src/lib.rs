@@ -34,3 +34,32 @@ pub fn shared_data(rel: &str) -> Option<PathBuf> {
         None
     }
 }
+
+/// The interpreter of `$APPEAL_PYTHON` when it can import every module of `imports` (Python
+/// `import` syntax, e.g. `"rosbags.typesys, numpy"`): the interop tests run their checks against
+/// the pinned packages of `scripts/interop/requirements.txt` with it. `None`, after printing why,
+/// when it is unset or lacks a module: the caller skips its test, unless
+/// `APPEAL_REQUIRE_INTEROP=1` (CI), where this panics instead.
+pub fn interop_python(imports: &str) -> Option<std::ffi::OsString> {
+    let required = std::env::var("APPEAL_REQUIRE_INTEROP").is_ok_and(|v| v == "1");
+    let skip = |why: String| {
+        assert!(!required, "APPEAL_REQUIRE_INTEROP=1 but {why}");
+        eprintln!("skipped: {why} (see scripts/interop/requirements.txt)");
+        None
+    };
+    let python = match std::env::var_os("APPEAL_PYTHON") {
+        Some(p) if !p.is_empty() => p,
+        _ => return skip("APPEAL_PYTHON is not set".into()),
+    };
+    let probe = std::process::Command::new(&python)
+        .args(["-c", &format!("import {imports}")])
+        .output();
+    match probe {
+        Ok(out) if out.status.success() => Some(python),
+        Ok(out) => skip(format!(
+            "APPEAL_PYTHON={python:?} cannot import {imports}: {}",
+            String::from_utf8_lossy(&out.stderr).trim()
+        )),
+        Err(e) => skip(format!("APPEAL_PYTHON={python:?} does not run: {e}")),
+    }
+}

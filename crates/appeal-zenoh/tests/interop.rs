@@ -22,20 +22,6 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use zenoh::Wait;
 
-fn python() -> Option<String> {
-    match std::env::var("APPEAL_PYTHON") {
-        Ok(p) if !p.is_empty() => Some(p),
-        _ => {
-            assert!(
-                std::env::var("APPEAL_REQUIRE_INTEROP").as_deref() != Ok("1"),
-                "APPEAL_REQUIRE_INTEROP=1 but APPEAL_PYTHON is not set"
-            );
-            eprintln!("skipped: set APPEAL_PYTHON to a venv with scripts/interop/requirements.txt");
-            None
-        }
-    }
-}
-
 /// A key and its payload.
 type Sample = (String, Vec<u8>);
 
@@ -45,7 +31,9 @@ fn hex(bytes: &[u8]) -> String {
 
 #[test]
 fn ros_tooling_reads_what_appeal_publishes_and_appeal_obeys_its_commands() {
-    let Some(python) = python() else { return };
+    let Some(python) = appeal_testkit::interop_python("zenoh, rosbags.typesys") else {
+        return;
+    };
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let script = root.join("scripts/interop/zenoh_ros_robot.py");
     let office = appeal_map::generate_office(&appeal_map::OfficeParams::default()).unwrap();
