@@ -112,3 +112,54 @@ fn a_file_that_is_not_a_recording_is_an_error_naming_it() {
         assert!(!text(&out).contains("panicked"), "{}", text(&out));
     }
 }
+
+/// `drive --record`: the behaviour layer's drive as MCAP (no execution layer, so no tasks or
+/// decisions); `log info` reads it and replay refuses it by name.
+#[test]
+fn a_drive_is_recorded_and_replay_says_it_cannot_drive_it_again() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = common::write_two_rooms(dir.path());
+    let rec = dir.path().join("drive.mcap");
+    let rec_s = rec.to_str().unwrap();
+    let drive = appeal(&[
+        "drive",
+        map.to_str().unwrap(),
+        "--from",
+        "2,2.5,0",
+        "--to",
+        "4,2.5",
+        "--record",
+        rec_s,
+        "-o",
+        dir.path().join("out").to_str().unwrap(),
+    ]);
+    assert!(drive.status.success(), "{}", text(&drive));
+    assert!(text(&drive).contains("recorded"), "{}", text(&drive));
+    let info = appeal(&["log", "info", rec_s]);
+    let info_text = text(&info);
+    assert!(info.status.success(), "{info_text}");
+    assert!(info_text.contains("recorded_by: drive"), "{info_text}");
+    let count = |topic: &str| -> u64 {
+        info_text
+            .lines()
+            .find(|l| l.trim_start().starts_with(&format!("{topic} ")))
+            .and_then(|l| l.split_whitespace().nth(1))
+            .and_then(|n| n.parse().ok())
+            .unwrap_or(0)
+    };
+    // 2 m at up to 0.9 m/s: more than 2 s of 10 Hz steps, each with scan, odometry and twist.
+    assert!(count("/scan") > 20, "{info_text}");
+    assert_eq!(count("/scan"), count("/cmd_vel"), "{info_text}");
+    let replay = appeal(&[
+        "replay",
+        rec_s,
+        "-o",
+        dir.path().join("replay").to_str().unwrap(),
+    ]);
+    assert!(!replay.status.success());
+    assert!(
+        text(&replay).contains("recorded by `appeal drive`"),
+        "{}",
+        text(&replay)
+    );
+}

@@ -154,6 +154,23 @@ fn three_shards_merge_into_the_single_machine_report() {
     let outs: Vec<PathBuf> = (1..=3)
         .map(|k| work.path().join(format!("shard{k}")))
         .collect();
+    // A shard makes no report to record from: refused, pointing at merge, nothing written.
+    let refused = work.path().join("refused");
+    let o = spawn(&[
+        "experiment",
+        file.to_str().unwrap(),
+        "--shard",
+        "1/3",
+        "--record",
+        "-o",
+        refused.to_str().unwrap(),
+    ])
+    .wait_with_output()
+    .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("`appeal experiment merge`"), "{err}");
+    assert!(!refused.exists());
     let children: Vec<Child> = outs
         .iter()
         .enumerate()

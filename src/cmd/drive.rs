@@ -21,11 +21,13 @@ use std::time::Duration;
 use super::common::{OutputArgs, SeedArg};
 use anyhow::{Context, bail};
 use appeal_agent::AgentConfig;
+use appeal_agent::run::StepView;
 use appeal_behaviour::scan_points::ScanObstacles;
 use appeal_behaviour::trace::{TraceRecord, TraceWriter, status_label};
 use appeal_behaviour::{BehaviourContext, SetTarget, TaskStatus, run_task};
 use appeal_core::{Pose2, RobotEvent, Twist, Vec2};
-use appeal_map::{OccupancyGrid, load_map};
+use appeal_map::{Goal, OccupancyGrid, load_map};
+use appeal_record::{RecordedRun, RunSource, RunSpec};
 use appeal_sim::SimRobot;
 use appeal_viz::{Colour, Corner, LegendEntry, MapPicture, Stroke};
 use clap::ValueEnum;
@@ -64,6 +66,8 @@ pub struct DriveArgs {
     /// Give up after this much robot time, seconds.
     #[arg(long, default_value_t = 600.0, value_name = "S")]
     pub limit: f64,
+    #[command(flatten)]
+    pub record: super::record::RecordArgs,
     #[command(flatten)]
     pub output: OutputArgs,
 }
@@ -130,6 +134,42 @@ pub fn run(args: DriveArgs) -> anyhow::Result<()> {
 
     fs::create_dir_all(&args.output.out)
         .with_context(|| format!("cannot create {}", args.output.out.display()))?;
+    let mut recorder = match &args.record.record {
+        Some(path) => {
+            let goals = targets
+                .iter()
+                .enumerate()
+                .map(|(k, &(p, _))| Goal {
+                    name: format!("target{}", k + 1),
+                    x: p.x,
+                    y: p.y,
+                })
+                .collect();
+            let run = RecordedRun {
+                run: RunSpec {
+                    source: RunSource::Drive,
+                    command: std::env::args().collect(),
+                    seed: args.seed.seed,
+                    policy_seed: args.seed.seed,
+                    policy: "none (SetTarget only)".to_owned(),
+                    sequence: Vec::new(),
+                    asynchronous: false,
+                },
+                grid: grid.clone(),
+                goals,
+                sim: sim.clone(),
+                agent: AgentConfig::default().for_robot(sim.robot.limits()),
+                model: None,
+            };
+            Some(super::record::create(
+                path,
+                &args.record,
+                args.output.force,
+                &run,
+            )?)
+        }
+        None => None,
+    };
     let file = fs::File::create(&outputs[0])
         .with_context(|| format!("cannot write {}", outputs[0].display()))?;
     let mut trace = TraceWriter::new(BufWriter::new(file));
@@ -172,6 +212,15 @@ pub fn run(args: DriveArgs) -> anyhow::Result<()> {
                     TaskStatus::Running(c) => *c,
                     _ => Twist::STOP,
                 };
+                if let Some(recorder) = recorder.as_mut() {
+                    let view = StepView {
+                        observation: obs,
+                        command,
+                        estimate: pose,
+                        events: &[],
+                    };
+                    recorder.step(Some(truth), &view);
+                }
                 let rec = TraceRecord {
                     t: obs.stamp.as_secs_f64(),
                     true_pose: Some(truth),
@@ -215,6 +264,7 @@ pub fn run(args: DriveArgs) -> anyhow::Result<()> {
     if let Some(e) = write_err {
         return Err(e).with_context(|| format!("cannot write {}", outputs[0].display()));
     }
+    super::record::finish(recorder)?;
     let hash = trace.hash();
     let lines = trace.lines();
     trace

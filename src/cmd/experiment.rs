@@ -307,6 +307,15 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
     let (Some(file), Some(out)) = (&args.config, &args.out) else {
         bail!("appeal experiment needs FILE and -o OUT");
     };
+    if let Some(shard) = args.shard
+        && (args.record || args.record_failures)
+    {
+        bail!(
+            "--shard {shard} makes no report, so there is nothing to record yet: pass --record \
+             (or --record-failures) to `appeal experiment merge`, which records the tours of the \
+             merged report"
+        );
+    }
     let checkpoints = CheckpointDir::path(out);
     if !args.resume {
         check_output(out, args.force)?;

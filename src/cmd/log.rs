@@ -50,7 +50,7 @@ fn render(info: &RecordingInfo, rec: &Recording) -> String {
             &info.compression
         },
     );
-    for key in ["seed", "policy", "command"] {
+    for key in ["recorded_by", "seed", "policy", "command"] {
         if let Some(v) = info.metadata.get(key) {
             let _ = writeln!(s, "{:<12} {v}", format!("{key}:"));
         }

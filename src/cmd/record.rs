@@ -5,7 +5,7 @@ use appeal_agent::{CostModel, LearnedModel, ProjectionMode};
 use appeal_lab::collect::derive_seed;
 use appeal_lab::experiment::ExperimentResult;
 use appeal_lab::{MissionOptions, Scenario, run_mission_observed};
-use appeal_record::{RecordOptions, RecordedRun, Recorder, RunSpec};
+use appeal_record::{RecordOptions, RecordedRun, Recorder, RunSource, RunSpec};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -17,7 +17,8 @@ pub struct RecordArgs {
     #[arg(long, value_name = "FILE.mcap")]
     pub record: Option<PathBuf>,
     /// Record every N-th laser scan (1: every control step).
-    #[arg(long, default_value_t = 1, value_name = "N")]
+    #[arg(long, default_value_t = 1, value_name = "N",
+          value_parser = clap::value_parser!(u32).range(1..))]
     pub record_scan_every: u32,
 }
 
@@ -40,11 +41,9 @@ pub fn start(
     force: bool,
     m: &MissionSpec<'_>,
 ) -> anyhow::Result<Recorder> {
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    }
     let run = RecordedRun {
         run: RunSpec {
+            source: RunSource::Mission,
             command: std::env::args().collect(),
             seed: m.seed,
             policy_seed: m.policy_seed,
@@ -58,11 +57,24 @@ pub fn start(
         agent: m.scenario.world.config().clone(),
         model: m.model.clone(),
     };
+    create(path, args, force, &run)
+}
+
+/// Opens a recorder at `path` (its directory is created) for any run.
+pub fn create(
+    path: &Path,
+    args: &RecordArgs,
+    force: bool,
+    run: &RecordedRun,
+) -> anyhow::Result<Recorder> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    }
     let options = RecordOptions {
         scan_every: args.record_scan_every,
         force,
     };
-    Ok(Recorder::create(path, &run, options)?)
+    Ok(Recorder::create(path, run, options)?)
 }
 
 /// Closes a recorder, if there is one, and says where the file is.

@@ -39,6 +39,14 @@ pub fn run(args: ReplayArgs) -> anyhow::Result<()> {
     prepare_out_dir(&args.out, &["replay.json"], args.force)?;
     let rec = Recording::open(&args.file)?;
     let recorded = rec.run()?;
+    if recorded.run.source != appeal_record::RunSource::Mission {
+        bail!(
+            "{} was recorded by `appeal {}`; replay drives missions again (recordings of `appeal \
+             run`, `experiment` and `stress`), whose tasks are fixed in advance",
+            args.file.display(),
+            recorded.run.source.command()
+        );
+    }
     if recorded.run.asynchronous {
         eprintln!(
             "note: the recorded run projected asynchronously; its decisions depend on timing"

@@ -84,6 +84,12 @@ pub struct ServeArgs {
     /// State messages per second to each viewer (10 to 60).
     #[arg(long, default_value_t = 20.0, value_name = "HZ")]
     pub publish_hz: f64,
+    /// Record what the robot does, as `appeal run --record` (finished at Ctrl-C).
+    #[command(flatten)]
+    pub record: super::record::RecordArgs,
+    /// Overwrite an existing recording.
+    #[arg(long)]
+    pub force: bool,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -168,11 +174,29 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
     options.publish_hz = args.publish_hz;
     options.limits.max_viewers = args.max_viewers as usize;
     options.limits.max_queue = args.max_queue as usize;
+    if let Some(path) = &args.record.record {
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir)
+                .with_context(|| format!("cannot create {}", dir.display()))?;
+        }
+        options.record = Some(appeal_web::RecordTo {
+            path: path.clone(),
+            options: appeal_record::RecordOptions {
+                scan_every: args.record.record_scan_every,
+                force: args.force,
+            },
+            command: std::env::args().collect(),
+            model: super::record::read_model(args.model.as_deref())?,
+        });
+    }
     let addr = SocketAddr::new(args.bind, args.port);
     options.access = access;
     println!("building the world model (segmentation, cost map) …");
-    appeal_web::serve_blocking(options, addr, |addr| {
+    let recorded = appeal_web::serve_blocking(options, addr, |addr| {
         println!("appeal serve: open http://{addr}/{query}  (Ctrl-C stops)");
     })?;
+    if let Some(path) = recorded {
+        println!("recorded {}", path.display());
+    }
     Ok(())
 }

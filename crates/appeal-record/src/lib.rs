@@ -23,7 +23,7 @@ mod reader;
 mod writer;
 
 pub use decision::{Decision, Divergence, first_divergence};
-pub use meta::{RUN_ATTACHMENT, RecordedRun, RunSpec};
+pub use meta::{RUN_ATTACHMENT, RecordedRun, RunSource, RunSpec};
 pub use reader::{ChannelInfo, Recording, RecordingInfo};
 pub use writer::{RecordOptions, Recorder};
 

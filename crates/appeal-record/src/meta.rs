@@ -16,9 +16,38 @@ pub(crate) const MODEL_ATTACHMENT: &str = "appeal/model.json";
 pub(crate) const RUN_FORMAT: &str = "appeal-recording";
 pub(crate) const RUN_VERSION: u32 = 1;
 
+/// Which command made a recording. Only missions (`run`, `experiment`, `stress`) have a fixed
+/// sequence of tasks that replay can drive again; a drive has no execution layer, and the web
+/// page's tasks were given by a person at times the recording does not replay.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RunSource {
+    /// A mission: `run`, `experiment` or `stress` (recordings made before the field existed).
+    #[default]
+    Mission,
+    /// `appeal drive`: the behaviour layer alone.
+    Drive,
+    /// `appeal serve`: the web page's robot.
+    Serve,
+}
+
+impl RunSource {
+    /// The command that makes such recordings.
+    pub fn command(self) -> &'static str {
+        match self {
+            RunSource::Mission => "run",
+            RunSource::Drive => "drive",
+            RunSource::Serve => "serve",
+        }
+    }
+}
+
 /// How the run was started.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunSpec {
+    /// Which command recorded it.
+    #[serde(default)]
+    pub source: RunSource,
     /// The command line, for people (replay uses the fields below).
     pub command: Vec<String>,
     /// Seed of the simulator and the localizer.

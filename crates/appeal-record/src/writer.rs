@@ -157,6 +157,10 @@ impl Recorder {
             )?;
         }
         let meta = BTreeMap::from([
+            (
+                "recorded_by".to_owned(),
+                run.run.source.command().to_owned(),
+            ),
             ("seed".to_owned(), run.run.seed.to_string()),
             ("policy".to_owned(), run.run.policy.clone()),
             ("command".to_owned(), run.run.command.join(" ")),

@@ -13,6 +13,7 @@ use appeal_agent::{CostModel, ExpansionPolicy, ProjectionMode, World};
 use appeal_core::Vec2;
 use appeal_map::Goal;
 use appeal_mdp::{Endpoint, PlanError};
+use appeal_record::{RecordedRun, Recorder, RunSource, RunSpec};
 use appeal_sim::SimRobot;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, mpsc};
@@ -54,6 +55,7 @@ pub(crate) fn build(options: ServeOptions) -> Result<Arc<AppState>, SetupError> 
         publish_hz,
         limits,
         access,
+        record,
     } = options;
     access.check()?;
     if !(speed.is_finite() && (MIN_SPEED..=MAX_SPEED).contains(&speed)) {
@@ -111,7 +113,28 @@ pub(crate) fn build(options: ServeOptions) -> Result<Arc<AppState>, SetupError> 
         publish_period: Duration::from_secs_f64(1.0 / publish_hz),
         max_queue: limits.max_queue,
     };
-    let sim_loop = SimLoop::new(robot, exec, config, publisher)?;
+    let recorder = record
+        .map(|r| {
+            let run = RecordedRun {
+                run: RunSpec {
+                    source: RunSource::Serve,
+                    command: r.command,
+                    seed,
+                    policy_seed: seed,
+                    policy: policy.clone(),
+                    sequence: Vec::new(),
+                    asynchronous: projection == ProjectionMode::Asynchronous,
+                },
+                grid: world.grid().clone(),
+                goals: goals.clone(),
+                sim: sim.clone(),
+                agent: agent.clone(),
+                model: r.model,
+            };
+            Recorder::create(&r.path, &run, r.options)
+        })
+        .transpose()?;
+    let sim_loop = SimLoop::new(robot, exec, config, publisher)?.recording(recorder);
     let (requests, inbox) = mpsc::channel();
     std::thread::Builder::new()
         .name("appeal-sim".into())

@@ -172,6 +172,8 @@ pub enum SetupError {
     NeedsToken(std::net::SocketAddr),
     #[error("cannot draw the map layers: {0}")]
     Picture(String),
+    #[error("cannot record: {0}")]
+    Record(#[from] appeal_record::RecordError),
     #[error("cannot listen on {addr}: {source}; is another server using the port? try --port 0")]
     Bind {
         addr: std::net::SocketAddr,

@@ -55,7 +55,7 @@ pub mod views;
 
 pub use access::{Access, generate_token};
 pub use error::{ApiError, SetupError};
-pub use options::{Limits, ServeOptions};
+pub use options::{Limits, RecordTo, ServeOptions};
 pub use policy::{POLICY_CHOICES, PolicyContext, make_policy};
 pub use protocol::Command;
 
@@ -70,6 +70,9 @@ pub struct Server {
     addr: SocketAddr,
     stop: Option<oneshot::Sender<()>>,
     task: JoinHandle<std::io::Result<()>>,
+    requests: std::sync::mpsc::Sender<sim::Request>,
+    /// Where the robot is recorded, if it is.
+    recording: Option<std::path::PathBuf>,
 }
 
 impl Server {
@@ -81,6 +84,27 @@ impl Server {
     /// The page's URL.
     pub fn url(&self) -> String {
         format!("http://{}/", self.addr)
+    }
+
+    /// Stops the robot and ends the simulation thread, finishing its recording; the page stays
+    /// up, its robot no longer moves. Returns the recording's path, if there is one.
+    pub async fn stop_robot(
+        &self,
+    ) -> Result<Option<std::path::PathBuf>, appeal_record::RecordError> {
+        let (reply, answer) = oneshot::channel();
+        let answered = match self.requests.send(sim::Request::Finish { reply }) {
+            Ok(()) => answer.await.ok(),
+            Err(_) => None,
+        };
+        match (answered, &self.recording) {
+            (Some(result), _) => result,
+            (None, None) => Ok(None),
+            // Stopped twice, or the thread died: the recording cannot be vouched for.
+            (None, Some(path)) => Err(appeal_record::RecordError::Io {
+                path: path.clone(),
+                message: "the simulation thread ended before the recording was finished".into(),
+            }),
+        }
     }
 
     /// Stops accepting connections and waits for the server task to end. The simulation thread
@@ -101,6 +125,7 @@ pub async fn start(options: ServeOptions, addr: SocketAddr) -> Result<Server, Se
     if !addr.ip().is_loopback() && options.access.token.is_none() {
         return Err(SetupError::NeedsToken(addr));
     }
+    let recording = options.record.as_ref().map(|r| r.path.clone());
     let app = tokio::task::spawn_blocking(move || app::build(options))
         .await
         .map_err(|e| SetupError::Runtime(std::io::Error::other(e.to_string())))??;
@@ -111,6 +136,7 @@ pub async fn start(options: ServeOptions, addr: SocketAddr) -> Result<Server, Se
         .local_addr()
         .map_err(|source| SetupError::Bind { addr, source })?;
     let (stop, stopped) = oneshot::channel::<()>();
+    let requests = app.requests.clone();
     let router = server::router(app);
     let task = tokio::spawn(async move {
         axum::serve(listener, router)
@@ -123,16 +149,35 @@ pub async fn start(options: ServeOptions, addr: SocketAddr) -> Result<Server, Se
         addr,
         stop: Some(stop),
         task,
+        requests,
+        recording,
     })
 }
 
-/// Runs the server until Ctrl-C, on a runtime of its own (two worker threads). `ready` is called with the bound
-/// address once the server accepts connections.
+/// Waits for Ctrl-C, or SIGTERM (what `kill` and service managers send).
+async fn interrupted() {
+    #[cfg(unix)]
+    {
+        use tokio::signal::unix::{SignalKind, signal};
+        if let Ok(mut term) = signal(SignalKind::terminate()) {
+            tokio::select! {
+                _ = tokio::signal::ctrl_c() => {}
+                _ = term.recv() => {}
+            }
+            return;
+        }
+    }
+    let _ = tokio::signal::ctrl_c().await;
+}
+
+/// Runs the server until Ctrl-C or SIGTERM, on a runtime of its own (two worker threads). `ready` is called with the bound
+/// address once the server accepts connections. At Ctrl-C the robot is stopped and its recording
+/// finished; returns the recording's path, if there is one.
 pub fn serve_blocking(
     options: ServeOptions,
     addr: SocketAddr,
     ready: impl FnOnce(SocketAddr),
-) -> Result<(), SetupError> {
+) -> Result<Option<std::path::PathBuf>, SetupError> {
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()
@@ -143,7 +188,7 @@ pub fn serve_blocking(
         let server = start(options, addr).await?;
         ready(server.addr());
         // Open WebSockets would hold up a graceful shutdown; the page reconnects to a new server.
-        let _ = tokio::signal::ctrl_c().await;
-        Ok(())
+        interrupted().await;
+        Ok(server.stop_robot().await?)
     })
 }

@@ -75,6 +75,20 @@ pub struct ServeOptions {
     pub limits: Limits,
     /// The access token, read-only viewing and allowed origins. Default: open, for 127.0.0.1.
     pub access: Access,
+    /// Record what the page's robot does as MCAP, as `appeal run --record` does. Default: none.
+    pub record: Option<RecordTo>,
+}
+
+/// Where and how to record the page's robot. The recording is finished when the server is
+/// stopped with [`crate::Server::stop_robot`] (Ctrl-C in [`crate::serve_blocking`]).
+#[derive(Clone, Debug)]
+pub struct RecordTo {
+    pub path: std::path::PathBuf,
+    pub options: appeal_record::RecordOptions,
+    /// The command line, kept in the recording for people.
+    pub command: Vec<String>,
+    /// The cost model file's text, kept in the recording.
+    pub model: Option<String>,
 }
 
 impl ServeOptions {
@@ -96,6 +110,7 @@ impl ServeOptions {
             publish_hz: 20.0,
             limits: Limits::default(),
             access: Access::default(),
+            record: None,
         }
     }
 }

@@ -20,13 +20,16 @@ use crate::views::{
     ApproachView, BoxView, ExpansionView, PersonView, PoseView, ScanView, TaskView, TwistView, r2,
     r3,
 };
+use appeal_agent::run::StepView;
 use appeal_agent::{ExecEvent, Executive, ExpansionPolicy};
-use appeal_core::{Observation, Pose2, Robot, RobotEvent, Vec2};
+use appeal_core::{Observation, Pose2, Robot, RobotEvent, Twist, Vec2};
 use appeal_htn::{PlanSnapshot, RenderOptions};
+use appeal_record::{RecordError, Recorder};
 use appeal_sim::SimRobot;
 use axum::extract::ws::Utf8Bytes;
 use serde::Serialize;
 use std::collections::VecDeque;
+use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::mpsc::{Receiver, RecvTimeoutError};
 use std::time::{Duration, Instant};
@@ -52,7 +55,12 @@ pub(crate) enum Request {
     Plan {
         reply: oneshot::Sender<Option<(PlanSnapshot, String)>>,
     },
+    /// Stop the robot, finish the recording and end the thread (the server is shutting down).
+    Finish { reply: FinishReply },
 }
+
+/// The answer to [`Request::Finish`]: the recording's path, if there was one.
+pub(crate) type FinishReply = oneshot::Sender<Result<Option<PathBuf>, RecordError>>;
 
 /// One publication: the state and plan messages as JSON text, shared by all viewers (cloning the
 /// text shares it; nothing is copied per viewer).
@@ -144,6 +152,8 @@ pub(crate) struct SimLoop {
     /// (wall, robot time) at recent publications, for the achieved speed.
     samples: VecDeque<(Instant, f64)>,
     publisher: watch::Sender<Arc<Published>>,
+    /// Every control step goes to the recording, when there is one.
+    recorder: Option<Recorder>,
 }
 
 impl SimLoop {
@@ -178,20 +188,42 @@ impl SimLoop {
             anchor_steps: 0,
             samples: VecDeque::new(),
             publisher,
+            recorder: None,
         };
         s.publish(now);
         Ok(s)
     }
 
-    /// Runs until every request sender is gone.
+    /// Records every control step from now on into `recorder`.
+    pub fn recording(mut self, recorder: Option<Recorder>) -> Self {
+        self.recorder = recorder;
+        self
+    }
+
+    /// Runs until every request sender is gone or [`Request::Finish`]; the robot is stopped
+    /// and the recording finished either way.
     pub fn run(mut self, requests: Receiver<Request>) {
+        let finished = self.serve(&requests);
+        let _ = self.robot.command(Twist::STOP);
+        let result = self.recorder.take().map(Recorder::finish).transpose();
+        if let Some(reply) = finished {
+            let _ = reply.send(result);
+        }
+    }
+
+    /// The loop of [`Self::run`]; returns the reply of a [`Request::Finish`], if one came.
+    fn serve(&mut self, requests: &Receiver<Request>) -> Option<FinishReply> {
         let mut next_publish = Instant::now() + self.config.publish_period;
         loop {
             loop {
                 match requests.try_recv() {
-                    Ok(r) => self.handle(r),
+                    Ok(r) => {
+                        if let Some(reply) = self.handle(r) {
+                            return Some(reply);
+                        }
+                    }
                     Err(std::sync::mpsc::TryRecvError::Empty) => break,
-                    Err(std::sync::mpsc::TryRecvError::Disconnected) => return,
+                    Err(std::sync::mpsc::TryRecvError::Disconnected) => return None,
                 }
             }
             let now = Instant::now();
@@ -213,9 +245,13 @@ impl SimLoop {
             };
             let wait = wake.saturating_duration_since(Instant::now());
             match requests.recv_timeout(wait) {
-                Ok(r) => self.handle(r),
+                Ok(r) => {
+                    if let Some(reply) = self.handle(r) {
+                        return Some(reply);
+                    }
+                }
                 Err(RecvTimeoutError::Timeout) => {}
-                Err(RecvTimeoutError::Disconnected) => return,
+                Err(RecvTimeoutError::Disconnected) => return None,
             }
         }
     }
@@ -263,7 +299,16 @@ impl SimLoop {
             self.collisions += 1;
         }
         let mut events = std::mem::take(&mut self.events);
-        appeal_agent::run::step(&mut self.robot, &mut self.exec, &obs, &mut events)?;
+        let command = appeal_agent::run::step(&mut self.robot, &mut self.exec, &obs, &mut events)?;
+        if let Some(recorder) = self.recorder.as_mut() {
+            let view = StepView {
+                observation: &obs,
+                command,
+                estimate: self.exec.pose(),
+                events: &events,
+            };
+            recorder.step(Some(self.robot.true_pose()), &view);
+        }
         self.absorb(&events);
         self.events = events;
         self.obs = obs;
@@ -311,7 +356,8 @@ impl SimLoop {
         }
     }
 
-    fn handle(&mut self, r: Request) {
+    /// Answers a request; a [`Request::Finish`] is handed back for [`Self::run`] to answer.
+    fn handle(&mut self, r: Request) -> Option<FinishReply> {
         match r {
             Request::Act { action, reply } => {
                 let result = self.act(action);
@@ -319,6 +365,7 @@ impl SimLoop {
                 // Show the change at once rather than at the next frame.
                 self.publish(Instant::now());
             }
+            Request::Finish { reply } => return Some(reply),
             Request::Plan { reply } => {
                 let plan = self.exec.plan().or(self.exec.last_plan()).map(|p| {
                     (
@@ -329,6 +376,7 @@ impl SimLoop {
                 let _ = reply.send(plan);
             }
         }
+        None
     }
 
     fn act(&mut self, action: Action) -> Result<serde_json::Value, ApiError> {

@@ -36,6 +36,7 @@ pub fn mission(
     let mut recorder = path.map(|p| {
         let run = RecordedRun {
             run: RunSpec {
+                source: appeal_record::RunSource::Mission,
                 command: vec!["test".into()],
                 seed: SEED,
                 policy_seed: SEED,
