@@ -85,5 +85,5 @@ pub use local_plan::{LocalPlan, LocalPlanner};
 pub use move_straight::{MoveBackward, MoveForward};
 pub use runner::{TaskOutcome, run_task};
 pub use set_target::SetTarget;
-pub use task::{ElementaryTask, Perception, TaskStatus};
+pub use task::{ElementaryTask, Perception, TaskStatus, current_velocity};
 pub use turn_to::TurnTo;

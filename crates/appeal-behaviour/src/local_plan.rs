@@ -106,6 +106,21 @@ pub struct LocalPlanner {
     /// Half-cell marks of the obstacle points already drawn in (thinning).
     seen: Vec<bool>,
     heap: BinaryHeap<(Reverse<u32>, Reverse<u32>)>,
+    /// How the grid of the last plan was laid and judged (see [`LocalPlanner::route_cost`]).
+    frame: Option<Frame>,
+}
+
+/// Where the last plan's grid lay and what it counted as lethal and costly.
+#[derive(Clone, Copy, Debug)]
+struct Frame {
+    corner: Vec2,
+    n: usize,
+    res: f64,
+    robot: Vec2,
+    floor: f64,
+    escape: f64,
+    reach: f64,
+    inflation: f64,
 }
 
 impl LocalPlanner {
@@ -200,6 +215,16 @@ impl LocalPlanner {
         // tolerance keeps every gap with a band of half a cell open; the dynamic window still
         // keeps the exact floor.
         let floor = floor - LETHAL_TOLERANCE * res;
+        self.frame = Some(Frame {
+            corner,
+            n,
+            res,
+            robot: pose.position(),
+            floor,
+            escape,
+            reach,
+            inflation: cfg.inflation,
+        });
         // (Squared distances: no square roots in the search loop.)
         let lethal = |k: usize, d2_start: f64| {
             let c = self.clear[k] as f64;
@@ -321,6 +346,48 @@ impl LocalPlanner {
         })
     }
 
+    /// What following `path` (from its point nearest the robot) costs on the grid of the last
+    /// [`plan`](Self::plan), as its search counts it — each step's length times one plus the
+    /// inflation penalty — plus the straight distance to `target` from where the path ends or
+    /// leaves the grid; `None` when it crosses a cell the last plan found lethal, or there was no
+    /// plan. It lets a caller compare the route it follows with a new plan on the same grid.
+    pub fn route_cost(&self, path: &[Vec2], target: Vec2) -> Option<f64> {
+        let f = self.frame?;
+        let start = path
+            .iter()
+            .enumerate()
+            .min_by(|a, b| a.1.distance(f.robot).total_cmp(&b.1.distance(f.robot)))?
+            .0;
+        let mut cost = 0.0;
+        let mut last = f.robot;
+        for &q in &path[start..] {
+            let (fx, fy) = (
+                ((q.x - f.corner.x) / f.res).floor(),
+                ((q.y - f.corner.y) / f.res).floor(),
+            );
+            if !(fx >= 0.0 && fy >= 0.0 && fx < f.n as f64 && fy < f.n as f64) {
+                break;
+            }
+            let c = self.clear[fy as usize * f.n + fx as usize] as f64;
+            let lethal = if (q - f.robot).norm_squared() < 0.25 {
+                c < f.escape
+            } else {
+                c < f.floor
+            };
+            if lethal {
+                return None;
+            }
+            let penalty = if c < f.reach {
+                INFLATION_COST * (f.reach - c) / f.inflation.max(1e-9)
+            } else {
+                0.0
+            };
+            cost += last.distance(q) * (1.0 + penalty);
+            last = q;
+        }
+        Some(cost + last.distance(target))
+    }
+
     fn resize(&mut self, n: usize) {
         if self.n != n {
             self.n = n;
@@ -429,6 +496,29 @@ mod tests {
         assert_eq!(open.end_distance, 0.0);
         let shut = lp.plan(&ctx, pose, &pts, Vec2::new(5.5, 1.0)).unwrap();
         assert!(shut.end_distance > 1.0, "{shut:?}");
+    }
+
+    #[test]
+    fn route_cost_counts_a_route_on_the_new_grid_and_shuts_a_blocked_one() {
+        let g = two_rooms();
+        let ctx = BehaviourContext::new(&g, BehaviourConfig::default()).unwrap();
+        let mut lp = LocalPlanner::new();
+        let pose = Pose2::new(2.5, 3.0, 0.0);
+        let target = Vec2::new(5.0, 3.0);
+        let plan = lp.plan(&ctx, pose, &[], target).unwrap();
+        // On its own grid a route costs at least its length.
+        let cost = lp.route_cost(&plan.path, target).unwrap();
+        assert!(cost >= plan.length - 1e-9, "{cost} < {}", plan.length);
+        // Planned again from a little further on (the grid moved), the old route still counts.
+        let on = Pose2::new(2.8, 2.6, 0.0);
+        lp.plan(&ctx, on, &[], target).unwrap();
+        assert!(lp.route_cost(&plan.path, target).is_some());
+        // With the door shut by new points, the old route through it is shut.
+        let pts: Vec<Vec2> = (0..=20)
+            .map(|k| Vec2::new(4.0, 0.5 + k as f64 * 0.05))
+            .collect();
+        lp.plan(&ctx, on, &pts, target).unwrap();
+        assert_eq!(lp.route_cost(&plan.path, target), None);
     }
 
     #[test]

@@ -9,7 +9,7 @@
 
 use crate::context::BehaviourContext;
 use crate::scan_points::ScanObstacles;
-use crate::task::{ElementaryTask, Perception, TaskStatus, Watchdog, step_dt};
+use crate::task::{ElementaryTask, Perception, TaskStatus, Watchdog, current_velocity, step_dt};
 use appeal_core::{Failure, Pose2, Twist, Vec2, normalize_angle};
 use std::time::Duration;
 
@@ -32,6 +32,8 @@ struct Straight {
     blocked_since: Option<Duration>,
     last: Option<Duration>,
     finished: Option<TaskStatus>,
+    /// The command of the last tick (see [`current_velocity`]).
+    commanded: Option<Twist>,
 }
 
 impl Straight {
@@ -46,6 +48,7 @@ impl Straight {
             blocked_since: None,
             last: None,
             finished: None,
+            commanded: None,
         }
     }
 
@@ -124,14 +127,16 @@ impl Straight {
                 return self.finish(TaskStatus::Failed(f));
             }
         }
-        let v_now = p.velocity.v * self.sign;
+        let v_now = current_velocity(&cfg.dwa, p.velocity, self.commanded).v * self.sign;
         let v_goal = speed
             .min(stop_from(remaining))
             .min(stop_from(free - STOPPED));
         let v = v_goal.clamp(v_now - a * dt, v_now + a * dt).max(0.0);
         let hold = normalize_angle(start.theta - p.pose.theta);
         let w = (HOLD_GAIN * hold).clamp(-HOLD_MAX, HOLD_MAX);
-        TaskStatus::Running(Twist::new(v * self.sign, w))
+        let command = Twist::new(v * self.sign, w);
+        self.commanded = Some(command);
+        TaskStatus::Running(command)
     }
 }
 

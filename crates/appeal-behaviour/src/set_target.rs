@@ -10,7 +10,7 @@
 use crate::context::BehaviourContext;
 use crate::dwa::{DwaDecision, DynamicWindow};
 use crate::local_plan::{LocalPlan, LocalPlanner};
-use crate::task::{ElementaryTask, Perception, TaskStatus, Watchdog};
+use crate::task::{ElementaryTask, Perception, TaskStatus, Watchdog, current_velocity};
 use appeal_core::{Failure, LaserScan, Twist, Vec2};
 use std::collections::VecDeque;
 use std::time::Duration;
@@ -38,6 +38,8 @@ pub struct SetTarget {
     keep_out: Vec<Vec2>,
     /// Set while the robot backs out of an obstacle's margin (see [`Escape`]).
     escape: Option<Escape>,
+    /// The command of the last tick: what the robot drove under since (see [`current_velocity`]).
+    commanded: Option<Twist>,
 }
 
 /// Getting out of an obstacle's margin.
@@ -97,6 +99,14 @@ const SEE_THROUGH: f64 = 0.15;
 /// At most this many beams either side are looked at for hits near a remembered point.
 const MAX_NEAR_BEAMS: usize = 12;
 
+/// A new local plan replaces the route being followed only when that route is now shut or costs
+/// this much more (m, as the planner counts cost) than the new one. Two ways round a box often
+/// cost about the same; a gap at the edge of passability is open on one placement of the local
+/// grid (it moves with the robot) and shut on the next, or looks open until the robot sees the
+/// box's far side; replanned from scratch each second, the robot turned from one gap to the
+/// other and back until it was Stuck (`tests/reliability.rs::takes_the_one_passable_gap_beside_a_box`).
+const ROUTE_HYSTERESIS: f64 = 0.5;
+
 /// Below this remaining distance (m) local planning is not worth it: the target is reached or
 /// lies in an obstacle's margin.
 const MIN_PLAN_DISTANCE: f64 = 0.05;
@@ -121,6 +131,7 @@ impl SetTarget {
             memory_points: Vec::new(),
             keep_out: Vec::new(),
             escape: None,
+            commanded: None,
         }
     }
 
@@ -394,9 +405,22 @@ impl ElementaryTask for SetTarget {
                 self.memory_points
                     .extend(self.memory.iter().map(|&(_, w)| w));
                 self.memory_points.extend_from_slice(&self.keep_out);
-                self.plan = self
+                let new = self
                     .planner
                     .plan(ctx, p.pose, &self.memory_points, self.target);
+                let (planner, target) = (&self.planner, self.target);
+                // The route kept must still lead about as far: the grid moves with the robot,
+                // and an old plan ends on the old grid's edge.
+                let keep = |old: &LocalPlan, new: &LocalPlan| {
+                    let cost = |pl: &LocalPlan| planner.route_cost(&pl.path, target);
+                    old.end_distance <= new.end_distance + ROUTE_HYSTERESIS
+                        && cost(old)
+                            .is_some_and(|o| cost(new).is_some_and(|n| o <= n + ROUTE_HYSTERESIS))
+                };
+                self.plan = match (self.plan.take(), new) {
+                    (Some(old), Some(new)) if keep(&old, &new) => Some(old),
+                    (_, new) => new,
+                };
                 self.planned_at = Some(p.stamp);
             }
             if let Some(plan) = &self.plan {
@@ -416,11 +440,12 @@ impl ElementaryTask for SetTarget {
         }
 
         let limit = Self::speed_limit(ctx, remaining);
+        let velocity = current_velocity(&cfg.dwa, p.velocity, self.commanded);
         self.dwa.narrow_ahead(false);
         let turn_limit = self.turn_limit(ctx, p, self.heading_point, limit);
         let mut decision = self
             .dwa
-            .decide(ctx, p.pose, p.velocity, self.heading_point, turn_limit);
+            .decide(ctx, p.pose, velocity, self.heading_point, turn_limit);
         // Nothing that moves keeps the clear radius, and the way ahead is a passage of the map
         // that only the floor radius admits: the floor holds now, not only once inside the
         // margin. Only then — keeping the clear radius elsewhere keeps the robot off walls
@@ -430,7 +455,7 @@ impl ElementaryTask for SetTarget {
             self.dwa.narrow_ahead(true);
             decision = self
                 .dwa
-                .decide(ctx, p.pose, p.velocity, self.heading_point, turn_limit);
+                .decide(ctx, p.pose, velocity, self.heading_point, turn_limit);
         }
 
         // Inside an obstacle's margin with nothing that moves admissible: escape.
@@ -457,7 +482,7 @@ impl ElementaryTask for SetTarget {
                 decision = self.dwa.decide(
                     ctx,
                     p.pose,
-                    p.velocity,
+                    velocity,
                     e.point,
                     self.turn_limit(ctx, p, e.point, slow).min(slow),
                 );
@@ -490,6 +515,7 @@ impl ElementaryTask for SetTarget {
         if let Some(f) = watchdog.check(p.stamp, dist) {
             return self.finish(TaskStatus::Failed(f));
         }
+        self.commanded = Some(command);
         TaskStatus::Running(command)
     }
 

@@ -11,6 +11,7 @@
 use appeal_core::{Failure, LaserScan, Observation, Pose2, RobotEvent, Twist};
 use std::time::Duration;
 
+use crate::config::DwaConfig;
 use crate::context::BehaviourContext;
 
 /// What the behaviour layer knows at one control step.
@@ -46,6 +47,33 @@ impl<'a> Perception<'a> {
     pub fn collided(&self) -> bool {
         self.events.contains(&RobotEvent::Collision)
     }
+}
+
+/// The robot's velocity at the instant of an observation, from the encoders' `measured` velocity
+/// and the velocity `commanded` for the period it covers (`None`: not known, e.g. at a task's
+/// first tick; then the measurement as it is).
+///
+/// Odometry reports the mean velocity over the period since the last reading (a Pioneer's
+/// encoder counts per cycle; a ROS `odom` twist likewise): the velocity of half a period ago. A
+/// controller that takes that for the velocity now lags the robot by half a period. In the
+/// dynamic window (reachable velocities around the lagged one) the lag made the commands swing:
+/// accelerating, the window sat too low, braking too high; on the way into the one passable gap
+/// beside a box the robot came out on a different line, saw the box from where the other gap
+/// looked open, turned back and forth between the two and ended Stuck
+/// (`tests/reliability.rs::takes_the_one_passable_gap_beside_a_box`). The motor controller ramps
+/// towards the command at the accelerations, so the velocity now is the mean moved towards the
+/// command by half a period's acceleration, never past it: exact for a linear ramp, and still
+/// the encoders' noisy image, not the truth.
+pub fn current_velocity(c: &DwaConfig, measured: Twist, commanded: Option<Twist>) -> Twist {
+    let Some(cmd) = commanded else {
+        return measured;
+    };
+    let half = 0.5 * c.control_period;
+    let towards = |x: f64, target: f64, step: f64| x + (target - x).clamp(-step, step);
+    Twist::new(
+        towards(measured.v, cmd.v, c.acc_speed * half),
+        towards(measured.omega, cmd.omega, c.acc_turn * half),
+    )
 }
 
 /// The answer of one tick.
@@ -148,6 +176,28 @@ pub(crate) fn step_dt(last: Option<Duration>, now: Duration, default: f64) -> f6
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn current_velocity_is_the_end_of_the_ramp_the_mean_was_measured_on() {
+        let c = DwaConfig::default();
+        let (a, t) = (c.acc_speed, c.control_period);
+        // Ramping from 0.2 towards 0.6 all period: the mean is 0.2 + a·T/2, the end 0.2 + a·T.
+        let mean = Twist::new(0.2 + a * t / 2.0, 0.0);
+        let now = current_velocity(&c, mean, Some(Twist::new(0.6, 0.0)));
+        assert!((now.v - (0.2 + a * t)).abs() < 1e-12, "{now:?}");
+        // The command reached within the period: the velocity now is the command, not beyond.
+        let now = current_velocity(&c, Twist::new(0.29, -0.1), Some(Twist::new(0.3, -0.1)));
+        assert_eq!(now, Twist::new(0.3, -0.1));
+        // Braking, and turning: towards the command by half a period's acceleration.
+        let now = current_velocity(&c, Twist::new(0.5, 1.0), Some(Twist::STOP));
+        assert!((now.v - (0.5 - a * t / 2.0)).abs() < 1e-12, "{now:?}");
+        assert!(
+            (now.omega - (1.0 - c.acc_turn * t / 2.0)).abs() < 1e-12,
+            "{now:?}"
+        );
+        // No command known: the measurement as it is.
+        assert_eq!(current_velocity(&c, mean, None), mean);
+    }
 
     #[test]
     fn watchdog_reports_stuck_then_timeout() {

@@ -5,7 +5,7 @@
 //! acceleration allows per period — so the turn takes the time a real robot's turn takes.
 
 use crate::context::BehaviourContext;
-use crate::task::{ElementaryTask, Perception, TaskStatus, Watchdog, step_dt};
+use crate::task::{ElementaryTask, Perception, TaskStatus, Watchdog, current_velocity, step_dt};
 use appeal_core::{Failure, Twist, Vec2};
 use std::time::Duration;
 
@@ -17,6 +17,8 @@ pub struct TurnTo {
     watchdog: Option<Watchdog>,
     last: Option<Duration>,
     finished: Option<TaskStatus>,
+    /// The command of the last tick (see [`current_velocity`]).
+    commanded: Option<Twist>,
 }
 
 /// For the watchdog, an angle counts like this many metres per radian: 0.1 m of progress
@@ -32,6 +34,7 @@ impl TurnTo {
             watchdog: None,
             last: None,
             finished: None,
+            commanded: None,
         }
     }
 
@@ -82,12 +85,14 @@ impl ElementaryTask for TurnTo {
         }
         let dt = step_dt(self.last, p.stamp, cfg.dwa.control_period);
         self.last = Some(p.stamp);
-        let w_now = p.velocity.omega;
+        let w_now = current_velocity(&cfg.dwa, p.velocity, self.commanded).omega;
         // Brake in time for the goal heading, allowing for one period of latency.
         let left = (err.abs() - w_now.abs() * cfg.dwa.control_period).max(0.0);
         let w_goal = err.signum() * w_max.min((2.0 * a * left).sqrt());
         let w = w_goal.clamp(w_now - a * dt, w_now + a * dt);
-        TaskStatus::Running(Twist::new(0.0, w))
+        let command = Twist::new(0.0, w);
+        self.commanded = Some(command);
+        TaskStatus::Running(command)
     }
 
     fn name(&self) -> &'static str {

@@ -173,12 +173,17 @@ fn passes_a_box_in_a_corridor_it_keeps_losing_sight_of() {
 /// moving with the robot) the band of cell centres that keep the floor radius in that gap is
 /// narrower than a cell, so depending on where the grid fell the gap was open in one plan and
 /// shut in the next; the robot turned back and forth in front of the box until it was Stuck.
-/// (Starting at 2.8 rad it still ends Stuck: open.)
+/// With the velocity measured by the encoders (the mean of the last period, not the exact
+/// velocity) it came out on other lines and was Stuck again: the window was centred on the lagged
+/// velocity (now on the velocity estimated for the instant, `current_velocity`), and each new
+/// local plan chose afresh between the two gaps, the lower one open until the robot saw the box's
+/// far side (now a route is kept unless it is shut or clearly dearer). Starting at 2.8 rad it now
+/// arrives too; at 2.7 rad it still ends Stuck: open.
 #[test]
 fn takes_the_one_passable_gap_beside_a_box() {
     let map = office(4);
     let world = with_boxes(&map, &[Vec2::new(17.354, 19.398)]);
-    for theta in [2.9, 3.0, 3.1, std::f64::consts::PI, 3.2] {
+    for theta in [2.8, 2.9, 3.0, 3.1, std::f64::consts::PI, 3.2] {
         arrives(
             &world,
             &map,

@@ -38,8 +38,9 @@ fn turn_to_faces_the_point_behind_in_a_realistic_time() {
     // About 174° at no more than 90°/s, ramping at 60°/s²: at least 2.4 s, not more than 6 s.
     let t = d.outcome.seconds();
     assert!(t > 2.4 && t < 6.0, "took {t} s");
-    // The turn rate never jumped by more than the angular acceleration allows.
-    for w in d.velocities.windows(2) {
+    // The turn rate never jumped by more than the angular acceleration allows (the true one: the
+    // encoders' carries their noise).
+    for w in d.true_velocities.windows(2) {
         assert!((w[1].omega - w[0].omega).abs() <= 100f64.to_radians() * 0.1 + 1e-6);
     }
 }

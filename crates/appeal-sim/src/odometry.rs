@@ -5,11 +5,15 @@
 //! [`crate::NoiseConfig`]): σ²_θ = α1·|dθ| + α2·|ds| and σ²_s = α3·|ds| + α4·|dθ|. The measured
 //! increment is integrated along its own exact arc. With all α zero no random numbers are drawn and
 //! the odometry repeats the true motion bit for bit.
+//!
+//! The measured velocity comes from the same encoder increments, summed since it was last read and
+//! divided by the time they cover, as a Pioneer's microcontroller reports it (`p2os`/ARIA): the
+//! robot's senses never see the exact achieved velocity, only its noisy, period-averaged image.
 
 use crate::NoiseConfig;
 use crate::gauss::Gauss;
 use crate::kinematics::drive_arc;
-use appeal_core::Pose2;
+use appeal_core::{Pose2, Twist};
 use rand_chacha::ChaCha8Rng;
 
 #[derive(Clone, Debug)]
@@ -18,6 +22,8 @@ pub(crate) struct Odometry {
     alpha: [f64; 4],
     noisy: bool,
     rng: Gauss,
+    /// Measured arc length, turn and physics steps since the velocity was last read.
+    window: (f64, f64, u64),
 }
 
 impl Odometry {
@@ -27,6 +33,7 @@ impl Odometry {
             alpha: [noise.alpha1, noise.alpha2, noise.alpha3, noise.alpha4],
             noisy: noise.odometry_is_noisy(),
             rng: Gauss::new(rng),
+            window: (0.0, 0.0, 0),
         }
     }
 
@@ -44,6 +51,19 @@ impl Odometry {
             ms += n_s * (a3 * s + a4 * t).sqrt();
         }
         self.pose = drive_arc(self.pose, ms, mt);
+        self.window.0 += ms;
+        self.window.1 += mt;
+        self.window.2 += 1;
+    }
+
+    /// The encoder velocity over the steps since the last read (`dt` each), and restarts the
+    /// window; `None` when no step was taken since.
+    pub(crate) fn take_velocity(&mut self, dt: f64) -> Option<Twist> {
+        let (s, t, n) = std::mem::replace(&mut self.window, (0.0, 0.0, 0));
+        (n > 0).then(|| {
+            let period = n as f64 * dt;
+            Twist::new(s / period, t / period)
+        })
     }
 }
 

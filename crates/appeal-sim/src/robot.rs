@@ -7,7 +7,8 @@
 //!    a box or a person, it stops at the last free pose along that arc (found by bisection), its
 //!    velocity and set point drop to zero and a [`RobotEvent::Collision`] waits for the next
 //!    observation;
-//! 3. the odometry integrates the same increment, measured with drift;
+//! 3. the odometry integrates the same increment, measured with drift (the observed velocity is
+//!    that measurement averaged over the steps since the previous observation);
 //! 4. the people walk; one who bumps into the robot stops it the same way.
 //!
 //! Time is a count of physics steps: `advance(dt)` runs every step that fits into the total time
@@ -45,6 +46,8 @@ pub struct SimRobot {
     radius: f64,
     pose: Pose2,
     velocity: Twist,
+    /// The encoder velocity of the last observation that followed a physics step.
+    measured: Twist,
     set_point: Twist,
     step: Duration,
     step_nanos: u128,
@@ -167,6 +170,7 @@ impl<'a> SimRobotBuilder<'a> {
             radius,
             pose: start,
             velocity: Twist::STOP,
+            measured: Twist::STOP,
             set_point: Twist::STOP,
             step,
             step_nanos: step.as_nanos(),
@@ -248,7 +252,8 @@ impl SimRobot {
         self.pose
     }
 
-    /// Ground truth: the velocity the robot achieved in the last physics step.
+    /// Ground truth: the velocity the robot achieved in the last physics step, for observers only
+    /// ([`Observation::velocity`] is the encoders' noisy, period-averaged measurement).
     pub fn true_velocity(&self) -> Twist {
         self.velocity
     }
@@ -423,10 +428,13 @@ impl Robot for SimRobot {
             }
             self.scan_at = Some(self.steps);
         }
+        if let Some(v) = self.odometry.take_velocity(self.dt) {
+            self.measured = v;
+        }
         Ok(Observation {
             stamp: self.time(),
             odometry: self.odometry.pose,
-            velocity: self.velocity,
+            velocity: self.measured,
             scan: self.scan.clone(),
             events: std::mem::take(&mut self.events),
         })

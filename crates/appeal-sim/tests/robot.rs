@@ -186,7 +186,13 @@ fn driving_into_a_wall_at_full_speed_stops_at_the_wall() {
                 let obs = r.observe().unwrap();
                 if obs.events.contains(&RobotEvent::Collision) {
                     collided = true;
-                    assert_eq!(obs.velocity, Twist::STOP, "a collision stops the robot");
+                    assert_eq!(
+                        r.true_velocity(),
+                        Twist::STOP,
+                        "a collision stops the robot"
+                    );
+                    // The encoders saw it move for part of the period only.
+                    assert!(obs.velocity.v < 0.75, "{:?}", obs.velocity);
                 }
             }
             assert!(collided, "heading {heading}: the wall was never reported");
@@ -331,4 +337,86 @@ fn dropouts_read_max_range() {
     let scan = r.observe().unwrap().scan;
     let dropped = scan.ranges.iter().filter(|&&x| x == 8.0).count();
     assert!((50..130).contains(&dropped), "{dropped} of 181");
+}
+
+/// Drives a slalom and returns, per control period, the observed velocity and the true mean
+/// velocity of the period (each physics step's true increment, from the true velocities at its
+/// ends, summed and divided by the period).
+fn observed_and_true_velocities(config: &SimConfig, seed: u64) -> Vec<(Twist, Twist)> {
+    let map = room(40.0, 40.0, 0.05);
+    let mut r = SimRobot::builder(&map, config)
+        .start(Pose2::new(5.0, 20.0, 0.0))
+        .seed(seed)
+        .build()
+        .unwrap();
+    let step = r.physics_step();
+    let steps = (PERIOD.as_nanos() / step.as_nanos()) as u32;
+    let dt = step.as_secs_f64();
+    let mut out = Vec::new();
+    assert_eq!(
+        r.observe().unwrap().velocity,
+        Twist::STOP,
+        "at rest before any step"
+    );
+    for k in 0..300 {
+        r.command(Twist::new(0.6, 0.8 * (k as f64 * 0.05).sin()))
+            .unwrap();
+        let (mut s, mut t) = (0.0, 0.0);
+        for _ in 0..steps {
+            let before = r.true_velocity();
+            r.advance(step).unwrap();
+            let after = r.true_velocity();
+            s += 0.5 * (before.v + after.v) * dt;
+            t += 0.5 * (before.omega + after.omega) * dt;
+        }
+        let obs = r.observe().unwrap();
+        // Observing again without a step reads the same velocity.
+        assert_eq!(r.observe().unwrap().velocity, obs.velocity);
+        let period = steps as f64 * dt;
+        out.push((obs.velocity, Twist::new(s / period, t / period)));
+    }
+    out
+}
+
+#[test]
+fn observed_velocity_is_the_encoders_not_the_truth() {
+    // Noise off: the encoder velocity is the true mean velocity of the period.
+    for (obs, truth) in observed_and_true_velocities(&SimConfig::noiseless(), 3) {
+        assert!(
+            (obs.v - truth.v).abs() < 1e-12 && (obs.omega - truth.omega).abs() < 1e-12,
+            "{obs:?} vs {truth:?}"
+        );
+    }
+    // Realistic noise: never the truth, but unbiased and a few cm/s off.
+    let config = SimConfig::default();
+    assert!(config.noise.alpha3 > 0.0);
+    let (mut n, mut bias, mut sq, mut bias_w, mut sq_w) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for seed in 0..20 {
+        for (obs, truth) in observed_and_true_velocities(&config, seed) {
+            let (ev, ew) = (obs.v - truth.v, obs.omega - truth.omega);
+            assert!(
+                ev != 0.0 && ew != 0.0,
+                "the observation is the true velocity"
+            );
+            n += 1.0;
+            bias += ev;
+            sq += ev * ev;
+            bias_w += ew;
+            sq_w += ew * ew;
+        }
+    }
+    let (rms, rms_w) = ((sq / n).sqrt(), (sq_w / n).sqrt());
+    // σ_v ≈ √(α3·v·T)/T = √(1e-4 · 0.06)/0.1 ≈ 0.024 m/s.
+    assert!(rms > 0.01 && rms < 0.05, "rms speed error {rms}");
+    assert!(rms_w > 0.01 && rms_w < 0.2, "rms turn-rate error {rms_w}");
+    assert!(
+        (bias / n).abs() < 4.0 * rms / n.sqrt(),
+        "speed bias {}",
+        bias / n
+    );
+    assert!(
+        (bias_w / n).abs() < 4.0 * rms_w / n.sqrt(),
+        "turn bias {}",
+        bias_w / n
+    );
 }

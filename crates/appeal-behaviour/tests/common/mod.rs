@@ -57,8 +57,10 @@ pub struct Drive {
     pub outcome: TaskOutcome,
     /// True poses, one per control step.
     pub path: Vec<Pose2>,
-    /// Measured velocities, one per control step.
+    /// Measured velocities (the encoders'), one per control step.
     pub velocities: Vec<Twist>,
+    /// True velocities at the same instants (ground truth, for checks of the physics).
+    pub true_velocities: Vec<Twist>,
     pub collided: bool,
     pub trace_hash: String,
     pub robot: SimRobot,
@@ -101,6 +103,7 @@ pub fn drive_robot<T: ElementaryTask + ?Sized>(
 ) -> Drive {
     let mut path = Vec::new();
     let mut velocities = Vec::new();
+    let mut true_velocities = Vec::new();
     let mut collided = false;
     let mut trace = TraceWriter::new(std::io::sink());
     let name = task.name().to_owned();
@@ -116,6 +119,7 @@ pub fn drive_robot<T: ElementaryTask + ?Sized>(
         |r: &SimRobot, obs, pose, status| {
             path.push(r.true_pose());
             velocities.push(obs.velocity);
+            true_velocities.push(r.true_velocity());
             collided |= !obs.events.is_empty();
             let command = match status {
                 TaskStatus::Running(c) => *c,
@@ -142,6 +146,7 @@ pub fn drive_robot<T: ElementaryTask + ?Sized>(
         outcome,
         path,
         velocities,
+        true_velocities,
         collided,
         trace_hash: trace.hash(),
         robot,
