@@ -70,6 +70,22 @@ fn render(info: &RecordingInfo, rec: &Recording) -> String {
         );
     }
     let _ = writeln!(s, "attachments: {}", info.attachments.join(", "));
+    // The injected faults (a fault campaign's recording): what replay injects again.
+    if let Ok(run) = rec.run()
+        && !run.run.faults.is_empty()
+    {
+        let _ = writeln!(s, "faults:      {}", run.run.faults.len());
+        for f in &run.run.faults {
+            let _ = writeln!(
+                s,
+                "  {:<16} {:<16} from {:.1} s for {:.1} s",
+                f.label,
+                f.effect.name(),
+                f.start,
+                f.duration
+            );
+        }
+    }
     let _ = writeln!(s, "tasks:       {}", info.tasks.len());
     for t in &info.tasks {
         let _ = writeln!(

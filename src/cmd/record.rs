@@ -31,6 +31,8 @@ pub struct MissionSpec<'a> {
     pub seed: u64,
     pub policy_seed: u64,
     pub asynchronous: bool,
+    /// The faults injected (recorded, so that replay injects them again).
+    pub faults: &'a [appeal_sim::Fault],
 }
 
 /// Opens a recorder for a mission at `path` (its directory is created).
@@ -51,6 +53,7 @@ pub fn start(
             policy: m.policy.clone(),
             sequence: m.sequence.to_vec(),
             asynchronous: m.asynchronous,
+            faults: m.faults.to_vec(),
         },
         grid: m.scenario.grid.clone(),
         goals: m.scenario.goals.clone(),
@@ -117,6 +120,7 @@ pub fn record_experiment(
                 seed: run.seed,
                 policy_seed,
                 asynchronous: false,
+                faults: &[],
             };
             let args = RecordArgs {
                 record: Some(path.clone()),
@@ -156,13 +160,17 @@ pub fn record_experiment(
 }
 
 /// Records the reproducer (`appeal run` with the failing task's goals, seed and policy) of each
-/// failure of a stress run, as `dir/office<S>-episode<E>-task<I>.mcap`.
+/// failure of a stress run, as `dir/office<S>-episode<E>-task<I>.mcap`. With `faults` (a fault
+/// campaign's variant) each episode is driven with the fault schedule it had — drawn again from
+/// the episode seed, as `appeal run --faults F --fault K` draws it — and the schedule goes into
+/// the recording, so the recording is the faulted run and replays as one.
 pub fn record_failures(
     report: &appeal_lab::stress::StressReport,
     args: &super::stress::StressArgs,
     dir: &Path,
     office: impl Fn(u64) -> anyhow::Result<Scenario>,
     model: &Option<Arc<dyn CostModel>>,
+    faults: Option<(&appeal_lab::faults::FaultsFile, appeal_lab::faults::FaultMix)>,
 ) -> anyhow::Result<()> {
     let model_text = read_model(args.model.as_deref().filter(|_| args.policy.needs_model()))?;
     let mut own_map = None;
@@ -180,6 +188,9 @@ pub fn record_failures(
             "office{}-episode{}-task{}.mcap",
             f.office_seed, f.episode, f.index
         ));
+        let schedule = faults.map_or_else(Vec::new, |(file, mix)| {
+            appeal_lab::faults::schedule(file, mix, scenario, &sequence, f.seed)
+        });
         let spec = MissionSpec {
             scenario,
             sequence: &sequence,
@@ -188,6 +199,7 @@ pub fn record_failures(
             seed: f.seed,
             policy_seed: f.seed,
             asynchronous: false,
+            faults: &schedule,
         };
         let rec = RecordArgs {
             record: Some(path.clone()),
@@ -206,7 +218,7 @@ pub fn record_failures(
             policy,
             f.seed,
             &MissionOptions::reports_only(),
-            Vec::new(),
+            schedule.clone(),
             |_| {},
             |robot, step| recorder.step(Some(robot.true_pose()), step),
         )?;

@@ -96,7 +96,8 @@ pub fn run(args: ReplayArgs) -> anyhow::Result<()> {
         policy,
         seed,
         &options,
-        Vec::new(),
+        // A fault campaign's recording replays with its faults.
+        recorded.run.faults.clone(),
         |_| {},
         |_, step| {
             for e in step.events {

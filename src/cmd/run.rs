@@ -168,6 +168,22 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         mode,
     )?;
 
+    // Faults into the simulator, drawn from --seed and the sequence as a stress episode draws
+    // them; recorded with the run.
+    let faults = match (&args.faults, &args.fault) {
+        (Some(path), Some(kind)) => {
+            if args.robot == RobotKind::Zenoh {
+                anyhow::bail!(
+                    "--faults injects faults into appeal's simulator; with --robot zenoh the robot is \
+                     another process (give the faults to `appeal robot serve`'s world instead)"
+                );
+            }
+            let file = FaultsFile::load(path)?;
+            let mix = file.mix(kind)?;
+            schedule(&file, mix, &scenario, &sequence, args.seed.seed)
+        }
+        _ => Vec::new(),
+    };
     let mut recorder = match &args.record.record {
         Some(path) => Some(super::record::start(
             path,
@@ -183,6 +199,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
                 seed: args.seed.seed,
                 policy_seed: args.seed.seed,
                 asynchronous: args.asynchronous,
+                faults: &faults,
             },
         )?),
         None => None,
@@ -208,14 +225,6 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     let options = MissionOptions::default();
     let result = match args.robot {
         RobotKind::Sim => {
-            let faults = match (&args.faults, &args.fault) {
-                (Some(path), Some(kind)) => {
-                    let file = FaultsFile::load(path)?;
-                    let mix = file.mix(kind)?;
-                    schedule(&file, mix, &scenario, &sequence, seed)
-                }
-                _ => Vec::new(),
-            };
             run_mission_observed(
                 &scenario,
                 &sequence,
@@ -232,12 +241,6 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
             )?
         }
         RobotKind::Zenoh => {
-            if args.faults.is_some() {
-                anyhow::bail!(
-                    "--faults injects faults into appeal's simulator; with --robot zenoh the robot is \
-                     another process (give the faults to `appeal robot serve`'s world instead)"
-                );
-            }
             if !(args.robot_timeout.is_finite() && args.robot_timeout > 0.0) {
                 anyhow::bail!("--robot-timeout must be a positive number of seconds");
             }

@@ -211,6 +211,7 @@ pub fn run(mut args: StressArgs) -> anyhow::Result<()> {
             &args.output.out.join("failures"),
             office,
             &model,
+            None,
         )?;
     }
     write_file(

@@ -98,7 +98,13 @@ pub struct Executive {
     /// The plan of the task that ended last (for `plan.txt`).
     last_plan: Option<NavPlan>,
     world_model: Option<WorldModel>,
+    /// Since when the localizer has been relocalizing (it found itself lost).
+    relocalizing_since: Option<Duration>,
 }
+
+/// While the localizer relocalizes, the robot turns on the spot (fresh scans from every side, no
+/// driving on a pose that is a guess) for at most this long before the plan goes on anyway.
+const RELOCALIZE_TURN: Duration = Duration::from_secs(20);
 
 /// How many elementary tasks may finish within one control step before the executive waits for
 /// the next: bounds the work per tick when tasks end at once (e.g. a target already reached).
@@ -135,6 +141,7 @@ impl Executive {
             now: Duration::ZERO,
             saturated_ticks: 0,
             last_plan: None,
+            relocalizing_since: None,
         })
     }
 
@@ -216,7 +223,12 @@ impl Executive {
         if let Some(a) = self.active.as_mut() {
             a.distance += moved;
         }
-        self.update_world_model(obs, estimate.std_dev, events);
+        // A guessed pose must not draw obstacles into the world model.
+        let std_dev = match estimate.relocalizing {
+            true => Some([f64::INFINITY; 3]),
+            false => estimate.std_dev,
+        };
+        self.update_world_model(obs, std_dev, events);
         if self.active.is_none() && !self.start_next(events) {
             return Twist::STOP;
         }
@@ -227,6 +239,10 @@ impl Executive {
             let _ = a.plan.cancel_all(self.now);
             self.finish(a, TaskOutcome::Failed(Failure::Timeout), events);
             return Twist::STOP;
+        }
+        if let Some(turn) = self.relocalize(&mut a, estimate.relocalizing, events) {
+            self.active = Some(a);
+            return turn;
         }
         let perception = Perception::new(obs, self.pose);
         for _ in 0..MAX_TASKS_PER_TICK {
@@ -273,6 +289,66 @@ impl Executive {
         self.saturated_ticks += 1;
         self.active = Some(a);
         Twist::STOP
+    }
+
+    /// The execution layer's reaction to a lost robot: when the localizer starts relocalizing,
+    /// the running ApproachPoint (planned from a pose now known to be wrong) is dropped and the
+    /// robot turns on the spot, for at most [`RELOCALIZE_TURN`], the task's deadline moving on by
+    /// that time; when the localizer has its pose again, MDPgoto is expanded afresh from the new
+    /// estimate with a fresh time bound for the way from there (capped, as for a shut gap, at
+    /// three times the task's first bound, so the task still ends). Returns the turn command
+    /// while turning.
+    fn relocalize(
+        &mut self,
+        a: &mut Active,
+        relocalizing: bool,
+        events: &mut Vec<ExecEvent>,
+    ) -> Option<Twist> {
+        let cap = a.started + 3 * a.bound;
+        match (self.relocalizing_since, relocalizing) {
+            (None, false) => None,
+            (None, true) => {
+                self.relocalizing_since = Some(self.now);
+                self.replan_from_here(a, events);
+                Some(self.turn())
+            }
+            (Some(since), true) => {
+                if self.now.saturating_sub(since) >= RELOCALIZE_TURN {
+                    return None;
+                }
+                let dt = Duration::from_secs_f64(self.world.config().control_period);
+                a.deadline = (a.deadline + dt).min(cap).max(a.deadline);
+                Some(self.turn())
+            }
+            (Some(_), false) => {
+                self.relocalizing_since = None;
+                self.replan_from_here(a, events);
+                let here = self.pose.position();
+                if let Ok(path) = a.route.nav_policy.path_from(here) {
+                    let config = self.world.config();
+                    let fresh =
+                        config.task_time_base + config.task_time_per_metre * path.length();
+                    let fresh = self.now + Duration::from_secs_f64(fresh);
+                    a.deadline = a.deadline.max(fresh.min(cap));
+                }
+                None
+            }
+        }
+    }
+
+    /// Turning on the spot at half the top turn rate.
+    fn turn(&self) -> Twist {
+        Twist::new(0.0, 0.5 * self.world.behaviour().config().dwa.max_turn_rate)
+    }
+
+    /// Drops the running ApproachPoint (logged as cut short) and has MDPgoto expanded afresh.
+    fn replan_from_here(&mut self, a: &mut Active, events: &mut Vec<ExecEvent>) {
+        self.close_approach(a, Some(Failure::Timeout), events);
+        a.running = None;
+        a.last_expansion = None;
+        let root = a.plan.root();
+        // Not started yet (nothing expanded): nothing to throw away.
+        let _ = a.plan.reexpand(root, self.now);
     }
 
     /// Ticks the running elementary task: its command while it runs; when it ended, its outcome

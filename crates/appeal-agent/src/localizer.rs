@@ -16,6 +16,11 @@ pub struct PoseEstimate {
     pub pose: Pose2,
     /// Standard deviations of x, y (m) and θ (rad), when the localizer knows them.
     pub std_dev: Option<[f64; 3]>,
+    /// The localizer found itself lost and is relocalizing: the pose is a guess until this
+    /// clears (the execution layer then stops the plan, turns on the spot for fresh scans, and
+    /// replans from the new estimate).
+    #[serde(default)]
+    pub relocalizing: bool,
 }
 
 /// Turns observations into a map-frame pose estimate.
@@ -52,6 +57,7 @@ impl Localizer for DeadReckoning {
         PoseEstimate {
             pose: self.start.compose(travelled),
             std_dev: None,
+            relocalizing: false,
         }
     }
 
@@ -66,6 +72,7 @@ impl Localizer for MonteCarloLocalizer {
         PoseEstimate {
             pose: e.pose,
             std_dev: Some(e.std_dev),
+            relocalizing: self.relocalizing(),
         }
     }
 
@@ -100,6 +107,9 @@ impl Default for LocalizationConfig {
         };
         p.recovery.alpha_slow = 0.0;
         p.sensor.beam_skip.enabled = true;
+        // Instead of injection: lost after 8 poorly fitting updates in a row (0.8 m of travel or
+        // 80° of turn with under half the scan on the map), then a global relocalization.
+        p.lost.updates = 8;
         LocalizationConfig::MonteCarlo(Box::new(p))
     }
 }

@@ -54,6 +54,10 @@ pub struct MonteCarloLocalizer {
     particles: Vec<Particle>,
     scratch: Vec<Particle>,
     log_lik: Vec<f64>,
+    /// With beam skipping: per particle the log likelihood over every beam, skipped ones too, for
+    /// Augmented MCL's averages (over the kept beams alone a kidnapped robot's fit looks good:
+    /// the beams that disagree are the ones skipped).
+    full_log_lik: Vec<f64>,
     /// Per particle and beam ln p, and per beam how many particles it agrees with (beam
     /// skipping).
     beam_log_p: Vec<f32>,
@@ -83,6 +87,12 @@ pub struct MonteCarloLocalizer {
     /// Odometry travel (m) since the fit became poor enough for injection
     /// ([`crate::RecoveryConfig::min_travel`]).
     poor_fit_travel: f64,
+    /// Lost detection ([`crate::LostConfig`]): the scan fit at the last update, the poorly
+    /// fitting updates in a row, whether a reset's relocalization is going on, resets so far.
+    fit: f64,
+    poor_fit_updates: usize,
+    relocalizing: bool,
+    resets: u64,
 }
 
 impl MonteCarloLocalizer {
@@ -139,6 +149,7 @@ impl MonteCarloLocalizer {
             particles: Vec::new(),
             scratch: Vec::new(),
             log_lik: Vec::new(),
+            full_log_lik: Vec::new(),
             beam_log_p: Vec::new(),
             beam_agree: Vec::new(),
             indices: Vec::new(),
@@ -164,6 +175,10 @@ impl MonteCarloLocalizer {
             w_fast_raw: 0.0,
             averaged: 0,
             poor_fit_travel: 0.0,
+            fit: 1.0,
+            poor_fit_updates: 0,
+            relocalizing: false,
+            resets: 0,
             params,
         })
     }
@@ -219,6 +234,8 @@ impl MonteCarloLocalizer {
         self.w_fast_raw = 0.0;
         self.averaged = 0;
         self.poor_fit_travel = 0.0;
+        self.poor_fit_updates = 0;
+        self.relocalizing = false;
         self.refresh_estimate(self.particles.len() as f64, false);
     }
 
@@ -234,6 +251,22 @@ impl MonteCarloLocalizer {
     /// Filter updates run so far.
     pub fn updates(&self) -> u64 {
         self.updates
+    }
+
+    /// Whether the filter is relocalizing after it found itself lost ([`crate::LostConfig`]):
+    /// from the reset until the cloud has converged again. The estimate meanwhile is a guess.
+    pub fn relocalizing(&self) -> bool {
+        self.relocalizing
+    }
+
+    /// How often the filter found itself lost and reset its belief.
+    pub fn resets(&self) -> u64 {
+        self.resets
+    }
+
+    /// The share of the last scan's end points that lay on the map seen from the estimate.
+    pub fn scan_fit(&self) -> f64 {
+        self.fit
     }
 
     /// The short- and long-term likelihood averages of Augmented MCL, `(w_fast, w_slow)`.
@@ -298,11 +331,25 @@ impl MonteCarloLocalizer {
         // random particles would weigh as much as the ones the scan confirmed.
         self.refresh_estimate(ess, true);
         let e = &self.estimate;
-        if self.annealing
+        if (self.annealing || self.relocalizing)
             && e.cluster_weight >= CONVERGED_SHARE
             && e.std_dev[0].max(e.std_dev[1]) <= CONVERGED_STD
         {
             self.annealing = false;
+            self.relocalizing = false;
+        }
+        if used > 0 && self.params.lost.updates > 0 {
+            self.fit = self.fit_at(self.estimate.pose);
+            if self.fit < self.params.lost.fit {
+                self.poor_fit_updates += 1;
+            } else {
+                self.poor_fit_updates = 0;
+            }
+            // While relocalizing the cloud is still spread: its estimate fitting badly is no news.
+            if !self.relocalizing && self.poor_fit_updates >= self.params.lost.updates {
+                self.relocalize();
+                return;
+            }
         }
         if used > 0 {
             let n = self.particles.len() as f64;
@@ -320,6 +367,70 @@ impl MonteCarloLocalizer {
                 self.estimate.particles = self.particles.len();
             }
         }
+    }
+
+    /// The share of the used beams' end points that lie within `lost.distance` of a mapped
+    /// obstacle, seen from `pose` (beams without an echo are not counted).
+    fn fit_at(&self, pose: Pose2) -> f64 {
+        let field = &self.field;
+        let near = field.log_p_at_distance(self.params.lost.distance);
+        let g = field.to_grid_cells(pose);
+        let (s, c) = g.theta.sin_cos();
+        let beam_model = self.params.sensor.model == MeasurementModel::Beam;
+        let (mut on, mut all) = (0usize, 0usize);
+        for b in &self.beams {
+            let (x, y) = if beam_model {
+                if !b[2].is_finite() {
+                    continue;
+                }
+                (b[0] * b[2], b[1] * b[2])
+            } else {
+                (b[0], b[1])
+            };
+            all += 1;
+            on += usize::from(field.log_p_at(g.x + c * x - s * y, g.y + s * x + c * y) >= near);
+        }
+        if all == 0 { 1.0 } else { on as f64 / all as f64 }
+    }
+
+    /// Lost: a uniform cloud over the free space (tempered as after a global start) with the old
+    /// cloud mixed in at half the weight, in case the scan fitted badly for another reason
+    /// (people all around) and the old belief was right after all.
+    fn relocalize(&mut self) {
+        let old = std::mem::take(&mut self.particles);
+        let n = self.params.global_particles();
+        for _ in 0..n {
+            let Some(pose) = self.field.random_free_pose(&mut self.rng) else {
+                break;
+            };
+            self.particles.push(Particle { pose, weight: 0.0 });
+        }
+        let fresh = self.particles.len();
+        let share = if fresh == 0 { 1.0 } else { 0.5 };
+        for p in &mut self.particles {
+            p.weight = (1.0 - share) / fresh as f64;
+        }
+        let total: f64 = old.iter().map(|p| p.weight).sum();
+        let k = old.len().max(1) as f64;
+        self.particles.extend(old.into_iter().map(|p| Particle {
+            pose: p.pose,
+            weight: share
+                * if total > 0.0 && total.is_finite() {
+                    p.weight / total
+                } else {
+                    1.0 / k
+                },
+        }));
+        self.annealing = self.params.tempering_ess > 0.0;
+        self.relocalizing = true;
+        self.resets += 1;
+        self.poor_fit_updates = 0;
+        self.poor_fit_travel = 0.0;
+        let ess = effective_sample_size(self.particles.iter().map(|p| p.weight));
+        // The estimate stays the last one until the reset cloud has seen a scan.
+        let keep = self.estimate.pose;
+        self.refresh_estimate(ess, true);
+        self.estimate.pose = keep;
     }
 
     /// Fills `self.beams` with the used beams of `scan`; returns their count.
@@ -394,6 +505,12 @@ impl MonteCarloLocalizer {
         // Nearly every beam disagreeing with the cloud says the cloud is wrong, not the scan.
         let all = kept == 0 || (n - kept) as f64 > skip.error_threshold * n as f64;
         let agree = &self.beam_agree;
+        self.full_log_lik.clear();
+        self.full_log_lik.extend(
+            self.beam_log_p
+                .chunks(n.max(1))
+                .map(|row| row.iter().map(|&l| f64::from(l)).sum::<f64>()),
+        );
         self.log_lik
             .extend(self.particles.iter().enumerate().map(|(i, p)| {
                 let row = &self.beam_log_p[i * n..(i + 1) * n];
@@ -415,6 +532,8 @@ impl MonteCarloLocalizer {
 
     fn weigh(&mut self, mut used: usize) {
         self.log_lik.clear();
+        self.full_log_lik.clear();
+        let all_beams = self.beams.len();
         let field = &self.field;
         let beams = &self.beams;
         match self.params.sensor.model {
@@ -457,11 +576,17 @@ impl MonteCarloLocalizer {
         };
         self.beta = beta;
         let inv_used = 1.0 / used as f64;
+        let inv_all = 1.0 / all_beams.max(1) as f64;
         let (mut total, mut w_avg) = (0.0, 0.0);
-        for (p, &ll) in self.particles.iter_mut().zip(&self.log_lik) {
+        for (i, (p, &ll)) in self.particles.iter_mut().zip(&self.log_lik).enumerate() {
             // The mean over particles of the per-beam geometric-mean likelihood: what Augmented MCL
-            // averages, normalized by beam count so it neither underflows nor depends on it.
-            w_avg += p.weight * (ll * inv_used).exp();
+            // averages, normalized by beam count so it neither underflows nor depends on it; over
+            // every beam, skipped ones too.
+            w_avg += p.weight
+                * match self.full_log_lik.get(i) {
+                    Some(&full) => (full * inv_all).exp(),
+                    None => (ll * inv_used).exp(),
+                };
             p.weight *= (beta * (ll - max)).exp();
             total += p.weight;
         }

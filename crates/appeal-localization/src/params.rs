@@ -51,6 +51,8 @@ pub struct MclConfig {
     pub tempering_ess: f64,
     /// Random particle injection for recovery (Augmented MCL).
     pub recovery: RecoveryConfig,
+    /// Noticing that the estimate is lost, and relocalizing globally (sensor resetting).
+    pub lost: LostConfig,
     /// KLD-adaptive particle counts.
     pub kld: KldConfig,
     /// Spread of the particles around a known start pose (tracking).
@@ -72,6 +74,7 @@ impl Default for MclConfig {
             resample_threshold: 0.5,
             tempering_ess: 0.1,
             recovery: RecoveryConfig::default(),
+            lost: LostConfig::default(),
             kld: KldConfig::default(),
             start: StartSpread::default(),
             cluster_size: 0.5,
@@ -248,6 +251,42 @@ impl Default for RecoveryConfig {
             alpha_fast: 0.1,
             tolerance: 0.4,
             min_travel: 2.0,
+        }
+    }
+}
+
+/// Lost detection and global relocalization — sensor resetting (Lenser & Veloso 2000) in the
+/// form ROS AMCL's global relocalization takes: when the scan has fitted the estimate badly on
+/// `updates` filter updates in a row, the belief is reset to a uniform cloud over the free space
+/// (`kld.max_particles` of them, tempered as after a global start) mixed with the old cloud, and
+/// the filter relocalizes while it is [`relocalizing`](crate::MonteCarloLocalizer::relocalizing).
+///
+/// The fit is the share of the scan's end points that lie within `distance` of a mapped
+/// obstacle, seen from the estimate: a linear measure, unlike Augmented MCL's likelihood averages
+/// (whose geometric mean over beams falls below any tolerance when a box the map lacks hides a
+/// fifth of the beams) and unlike the likelihood with beam skipping (which leaves out exactly the
+/// beams that disagree: after a kidnapping, the fit it reports stays good). Tracking in a known
+/// building most end points lie on walls; 2 m away from the truth few do.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LostConfig {
+    /// Consecutive poorly fitting filter updates (each after `update_min_d` of travel or
+    /// `update_min_a_deg` of turn) that mean "lost". 0 (the default here; the execution layer
+    /// turns it on) never resets.
+    pub updates: usize,
+    /// A scan fits poorly when less than this share of its end points lies on the map. Default
+    /// 0.5.
+    pub fit: f64,
+    /// An end point lies on the map within this distance of a mapped obstacle, m. Default 0.3.
+    pub distance: f64,
+}
+
+impl Default for LostConfig {
+    fn default() -> Self {
+        LostConfig {
+            updates: 0,
+            fit: 0.5,
+            distance: 0.3,
         }
     }
 }
@@ -444,6 +483,8 @@ impl MclConfig {
                 "must be larger than alpha_slow (the short-term average must react faster)",
             ));
         }
+        within("lost.fit", self.lost.fit, 0.0, 1.0, "a share in [0, 1]")?;
+        positive("lost.distance", self.lost.distance)?;
         let k = &self.kld;
         if k.enabled {
             count("kld.min_particles", k.min_particles)?;

@@ -31,6 +31,11 @@ pub struct RunSpec {
     pub sequence: Vec<usize>,
     /// Projection on a worker thread (not reproducible).
     pub asynchronous: bool,
+    /// The faults injected into the simulator (a fault campaign's schedule, `appeal run
+    /// --faults`): replay injects them again. Empty for a fault-free run (and in recordings made
+    /// before faults were recorded).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub faults: Vec<appeal_sim::Fault>,
 }
 
 /// Everything needed to re-run a recorded mission.

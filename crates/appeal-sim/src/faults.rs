@@ -11,7 +11,7 @@
 
 use crate::gauss::Gauss;
 use appeal_core::{LaserScan, Pose2, Vec2};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Track width of a Pioneer II's wheels (m): turns a body motion into wheel travel.
 pub const WHEEL_TRACK: f64 = 0.33;
@@ -21,7 +21,7 @@ pub const WHEEL_TRACK: f64 = 0.33;
 const KIDNAP_TRIES: usize = 64;
 
 /// What one fault does while it acts.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "effect", rename_all = "snake_case")]
 pub enum FaultEffect {
     /// The laser delivers no scan (an empty one) or, with `max_range`, every beam at its maximum.
@@ -65,7 +65,7 @@ impl FaultEffect {
 }
 
 /// One scheduled fault.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Fault {
     /// The caller's name for it (`door`, `crowd`, …), for reports.
     pub label: String,

@@ -42,6 +42,7 @@ pub fn mission(
                 policy: spec.to_string(),
                 sequence: SEQUENCE.to_vec(),
                 asynchronous: false,
+                faults: Vec::new(),
             },
             grid: scenario.grid.clone(),
             goals: scenario.goals.clone(),
