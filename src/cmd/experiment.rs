@@ -347,6 +347,13 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
     if let Some(seed) = args.seed {
         resolved.seed = seed;
     }
+    if resolved.evaluate.robot.is_some() && (args.record || args.record_failures) {
+        bail!(
+            "--record replays the tours in appeal's simulator; this experiment drives them on \
+             another robot (evaluate.robot), so there is nothing to replay"
+        );
+    }
+    let robot = tour_robot(&resolved)?;
     let manifest = Manifest::new(&bytes, &resolved, model.as_ref(), args.shard);
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     appeal_lab::atomic::remove_stray_temporaries(out)
@@ -358,7 +365,11 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
     };
     execute(
         resolved,
-        Overrides { seed: None, model },
+        Overrides {
+            seed: None,
+            model,
+            robot,
+        },
         args.jobs,
         out,
         Units {
@@ -368,6 +379,19 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<()> {
         },
         (args.record || args.record_failures).then_some((args.record_failures, args.force)),
     )
+}
+
+/// The robot process of `evaluate.robot`, if the experiment has one.
+fn tour_robot(
+    config: &ExperimentConfig,
+) -> anyhow::Result<Option<std::sync::Arc<dyn appeal_lab::experiment::TourRobot>>> {
+    let Some(process) = &config.evaluate.robot else {
+        return Ok(None);
+    };
+    let scenario = appeal_lab::experiment::pipeline::experiment_scenario(config)?;
+    let robot = super::experiment_robot::ProcessRobot::new(process.clone(), &scenario)
+        .context("cannot write the map for evaluate.robot")?;
+    Ok(Some(std::sync::Arc::new(robot)))
 }
 
 /// `appeal experiment merge`: the report of N shards.
@@ -385,9 +409,14 @@ fn merge(args: MergeArgs) -> anyhow::Result<()> {
         }
         None => None,
     };
+    let robot = tour_robot(&config)?;
     execute(
         config,
-        Overrides { seed: None, model },
+        Overrides {
+            seed: None,
+            model,
+            robot,
+        },
         args.jobs,
         &args.out,
         Units {
@@ -421,6 +450,7 @@ pub fn demo(args: DemoArgs) -> anyhow::Result<()> {
         Overrides {
             seed: Some(args.seed),
             model: None,
+            robot: None,
         },
         args.jobs,
         &args.out,

@@ -7,6 +7,7 @@ mod common;
 mod drive;
 mod errands;
 mod experiment;
+mod experiment_robot;
 mod learn;
 mod log;
 mod map;

@@ -119,6 +119,39 @@ pub struct EvaluateSection {
     pub methods: Vec<PolicySpec>,
     /// How often each method drives the tour.
     pub runs: usize,
+    /// Evaluate on a robot in another process instead of the in-process simulator (the
+    /// paper's transfer to the physical robot); see [`RobotProcess`].
+    pub robot: Option<RobotProcess>,
+}
+
+/// A robot served on zenoh by another program, started once per evaluation tour (e.g.
+/// `scripts/irsim/irsim_robot.py`, ir-sim behind the wire of `appeal robot serve --lockstep`).
+///
+/// The command runs in the experiment file's folder. appeal appends `--map MAP.yaml` (the
+/// scenario's map, written as a map_server map), `--start X,Y,THETA`, `--seed N` (the run's
+/// seed: every method meets the same robot noise in run `r`), `--listen ENDPOINT`,
+/// `--lockstep --period S --exit-on-eof`, and the robot's footprint, limits and laser from the
+/// simulator's configuration (`--radius --v-max --omega-max-deg --accel --angular-accel-deg
+/// --beams --fov-deg --range-max`). The program must serve `clock`, `scan`, `odom`, `tf` and obey
+/// `cmd_vel` one period per command, and stop when its standard input closes.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotProcess {
+    /// The program and its first arguments.
+    pub command: Vec<String>,
+    /// Wall-clock seconds without news from the robot after which it is gone (its first
+    /// contact may take this long too, on top of 60 s for the program to start). Default 30.
+    #[serde(default = "RobotProcess::default_timeout")]
+    pub timeout: f64,
+    /// Where the command runs: the experiment file's folder (set when the file is loaded).
+    #[serde(skip)]
+    pub dir: PathBuf,
+}
+
+impl RobotProcess {
+    fn default_timeout() -> f64 {
+        30.0
+    }
 }
 
 /// The statistics.
@@ -204,6 +237,7 @@ impl Default for EvaluateSection {
                 PolicySpec::Proj(None),
             ],
             runs: 5,
+            robot: None,
         }
     }
 }
@@ -254,6 +288,9 @@ impl ExperimentConfig {
             if p.is_relative() {
                 *p = base.join(&*p);
             }
+        }
+        if let Some(robot) = &mut config.evaluate.robot {
+            robot.dir = base.to_owned();
         }
         Ok(config)
     }
@@ -307,6 +344,21 @@ impl ExperimentConfig {
         }
         if self.evaluate.runs == 0 {
             return Err(err("evaluate.runs", "must be at least 1".into()));
+        }
+        if let Some(robot) = &self.evaluate.robot {
+            if robot.command.first().is_none_or(|c| c.trim().is_empty()) {
+                return Err(err(
+                    "evaluate.robot.command",
+                    "name the program to start, e.g. [\"python3\", \"../scripts/irsim/irsim_robot.py\"]"
+                        .into(),
+                ));
+            }
+            if !(robot.timeout.is_finite() && robot.timeout > 0.0) {
+                return Err(err(
+                    "evaluate.robot.timeout",
+                    format!("must be a positive number of seconds, got {}", robot.timeout),
+                ));
+            }
         }
         for (field, f) in [
             ("learn.prune_fraction", self.learn.prune_fraction),

@@ -13,8 +13,8 @@ pub mod pipeline;
 pub mod record;
 pub mod report;
 
-pub use config::{ExperimentConfig, ExperimentConfigError};
+pub use config::{ExperimentConfig, ExperimentConfigError, RobotProcess};
 pub use pipeline::{
-    Comparison, ExperimentError, ExperimentResult, Overrides, Progress, Silent, Stage,
+    Comparison, ExperimentError, ExperimentResult, Overrides, Progress, Silent, Stage, TourRobot,
     run_experiment, run_experiment_in,
 };

@@ -19,7 +19,7 @@ use super::checkpoint::{CheckpointError, NoStore, Shard, UnitStore};
 use super::config::ExperimentConfig;
 use super::record::RunRecord;
 use crate::collect::{CollectOptions, collect_with, dataset, derive_seed};
-use crate::mission::{MissionError, MissionOptions, run_mission};
+use crate::mission::{MissionError, MissionOptions, MissionResult, localizer_seed, run_mission};
 use crate::scenario::{Scenario, ScenarioError};
 use crate::stats::{
     Better, Bootstrap, Interval, PairwiseTable, RandomizedConfig, StatsError, improvement_percent,
@@ -61,6 +61,34 @@ pub enum ExperimentError {
     TooFewExamples(usize),
     #[error("checkpoint: {0}")]
     Checkpoint(#[from] CheckpointError),
+    #[error(
+        "the experiment evaluates on a robot in another process (`evaluate.robot`) and nobody \
+         said how to start it here: run it with `appeal experiment`"
+    )]
+    NoTourRobot,
+}
+
+/// The robot of the evaluation tours when it is not the in-process simulator
+/// (`evaluate.robot`): another process behind a wire, which this crate does not speak. The
+/// experiment sets up the execution layer as for the simulator; the robot drives one tour.
+pub trait TourRobot: Send + Sync {
+    /// Drives `sequence` with `exec` on a fresh robot standing at `start` (the execution layer
+    /// was told so); `seed` seeds the robot's own noise.
+    fn drive(
+        &self,
+        scenario: &Scenario,
+        sequence: &[usize],
+        exec: appeal_agent::Executive,
+        start: appeal_core::Pose2,
+        seed: u64,
+        options: &MissionOptions,
+    ) -> Result<MissionResult, MissionError>;
+}
+
+impl std::fmt::Debug for dyn TourRobot {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("TourRobot")
+    }
 }
 
 impl From<ScenarioError> for ExperimentError {
@@ -81,6 +109,8 @@ pub struct Overrides {
     pub seed: Option<u64>,
     /// Use this model instead of collecting and learning (e.g. trained on another map).
     pub model: Option<(ModelTree, String)>,
+    /// How to drive a tour on `evaluate.robot` (required when the file has one).
+    pub robot: Option<Arc<dyn TourRobot>>,
 }
 
 /// The stages, for progress reports.
@@ -302,6 +332,11 @@ pub fn run_experiment_in(
     }
     let scenario = experiment_scenario(&config)?;
     let tour = tour(&config, &scenario)?;
+    let tour_robot = match (&config.evaluate.robot, overrides.robot) {
+        (None, _) => None,
+        (Some(_), Some(r)) => Some(r),
+        (Some(_), None) => return Err(ExperimentError::NoTourRobot),
+    };
     let mut closed = tour.clone();
     closed.push(tour[0]);
     scenario.check_sequence(&closed)?;
@@ -393,7 +428,14 @@ pub fn run_experiment_in(
                     ProjectionMode::Synchronous,
                 )
                 .map_err(|source| ExperimentError::Policy { method, source })?;
-            let result = run_mission(&scenario, &closed, policy, seed, &options, |_| {})?;
+            let result = match &tour_robot {
+                None => run_mission(&scenario, &closed, policy, seed, &options, |_| {})?,
+                Some(robot) => {
+                    let start = scenario.start_pose(closed[0], closed[1]);
+                    let exec = scenario.executive(start, policy, localizer_seed(seed))?;
+                    robot.drive(&scenario, &closed, exec, start, seed, &options)?
+                }
+            };
             let record = RunRecord::of(&result, default_index);
             store.save_run(m, r, &record)?;
             done_unit(record)
