@@ -129,3 +129,82 @@ fn a_mission_on_irsim_completes_with_mcl_on_its_scans() {
         t0.elapsed().as_secs_f64()
     );
 }
+
+/// An experiment whose tours drive ir-sim (`[evaluate.robot]`): learned in appeal's simulator,
+/// evaluated on the other one, and reproducible — lock-step and the run's seed make the second
+/// run's times the first's, byte for byte.
+#[test]
+fn an_experiment_on_irsim_is_reproducible() {
+    let Some(python) = appeal_testkit::interop_python("irsim, zenoh, rosbags.typesys, PIL, yaml")
+    else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let (map, goals) = world(dir.path());
+    // The program is started in the experiment file's folder; a wrapper script stands for
+    // `python3` on PATH so the test uses $APPEAL_PYTHON.
+    let wrapper = dir.path().join("irsim-robot");
+    std::fs::write(
+        &wrapper,
+        format!(
+            "#!/bin/sh\nexec '{}' '{DRIVER}' \"$@\"\n",
+            python.to_string_lossy()
+        ),
+    )
+    .unwrap();
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(&wrapper, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let file = dir.path().join("transfer.toml");
+    std::fs::write(
+        &file,
+        format!(
+            r#"
+name = "tiny-transfer"
+seed = 2
+[scenario]
+map = "{}"
+goals = "{}"
+tour = ["g0", "g1"]
+[collect]
+examples = 40
+tasks_per_episode = 2
+[collect.world]
+[evaluate]
+methods = ["default", "proj"]
+runs = 1
+[evaluate.robot]
+command = ["./irsim-robot"]
+[stats]
+resamples = 99
+"#,
+            map.display(),
+            goals.display()
+        ),
+    )
+    .unwrap();
+    let mut times = Vec::new();
+    for k in 0..2 {
+        let out = dir.path().join(format!("out{k}"));
+        let run = common::appeal(&[
+            "experiment",
+            file.to_str().unwrap(),
+            "--jobs",
+            "2",
+            "-o",
+            out.to_str().unwrap(),
+        ]);
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        let csv = std::fs::read_to_string(out.join("times.csv")).unwrap();
+        // Both methods drove the closed tour g0 → g1 → g0 on ir-sim.
+        assert_eq!(csv.lines().count(), 1 + 2 * 2, "{csv}");
+        times.push(csv);
+    }
+    assert_eq!(times[0], times[1], "same seed, same tours");
+    for line in times[0].lines().skip(1) {
+        assert!(line.ends_with(",done"), "{}", times[0]);
+    }
+}

@@ -486,4 +486,38 @@ mod tests {
         let back = ExperimentConfig::parse(&c.to_toml(), Path::new("x.toml")).unwrap();
         assert_eq!(back, c);
     }
+
+    #[test]
+    fn a_robot_process_runs_in_the_files_folder_and_bad_ones_name_the_field() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.toml");
+        std::fs::write(
+            &path,
+            "[evaluate.robot]\ncommand = [\"python3\", \"../robot.py\"]\n",
+        )
+        .unwrap();
+        let c = ExperimentConfig::load(&path).unwrap();
+        let robot = c.evaluate.robot.as_ref().unwrap();
+        assert_eq!(robot.command, ["python3", "../robot.py"]);
+        assert_eq!(robot.timeout, 30.0);
+        assert_eq!(robot.dir, dir.path());
+        // Written beside the report and read back: the same experiment (the folder is the
+        // loader's, not part of the file).
+        let back = ExperimentConfig::parse(&c.to_toml(), &path).unwrap();
+        assert_eq!(back.evaluate.robot.unwrap().command, robot.command);
+        for (text, field) in [
+            ("[evaluate.robot]\ncommand = []\n", "evaluate.robot.command"),
+            ("[evaluate.robot]\ncommand = [\" \"]\n", "evaluate.robot.command"),
+            (
+                "[evaluate.robot]\ncommand = [\"x\"]\ntimeout = 0\n",
+                "evaluate.robot.timeout",
+            ),
+        ] {
+            let e = ExperimentConfig::parse(text, Path::new("e.toml")).unwrap_err();
+            assert!(e.to_string().contains(field), "{text}: {e}");
+        }
+        let e = ExperimentConfig::parse("[evaluate.robot]\ntimeout = 3\n", Path::new("e.toml"))
+            .unwrap_err();
+        assert!(e.to_string().contains("command"), "{e}");
+    }
 }
