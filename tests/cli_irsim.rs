@@ -117,7 +117,10 @@ fn a_mission_on_irsim_completes_with_mcl_on_its_scans() {
     let p = &report["true_pose"];
     let (x, y) = (p[0].as_f64().unwrap(), p[1].as_f64().unwrap());
     let off = (x - 1.5).hypot(y - 2.5);
-    assert!(off < 0.5, "ir-sim's robot ended {off:.2} m from g0: {report}");
+    assert!(
+        off < 0.5,
+        "ir-sim's robot ended {off:.2} m from g0: {report}"
+    );
     let robot_time = report["time"].as_f64().unwrap();
     let total = summary["total_seconds"].as_f64().unwrap();
     assert!(

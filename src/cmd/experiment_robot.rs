@@ -29,9 +29,15 @@ pub struct ProcessRobot {
 
 impl ProcessRobot {
     pub fn new(process: RobotProcess, scenario: &Scenario) -> anyhow::Result<Self> {
-        let map_dir = tempfile::Builder::new().prefix("appeal-robot-map").tempdir()?;
+        let map_dir = tempfile::Builder::new()
+            .prefix("appeal-robot-map")
+            .tempdir()?;
         let map_yaml = map_dir.path().join("map.yaml");
-        appeal_map::save_map(&scenario.grid, &map_yaml, &appeal_map::SaveOptions::default())?;
+        appeal_map::save_map(
+            &scenario.grid,
+            &map_yaml,
+            &appeal_map::SaveOptions::default(),
+        )?;
         Ok(ProcessRobot {
             process,
             map_dir,
@@ -46,7 +52,10 @@ impl ProcessRobot {
         let mut args: Vec<String> = self.process.command[1..].to_vec();
         for (flag, value) in [
             ("--map", self.map_yaml.display().to_string()),
-            ("--start", format!("{},{},{}", start.x, start.y, start.theta)),
+            (
+                "--start",
+                format!("{},{},{}", start.x, start.y, start.theta),
+            ),
             ("--seed", seed.to_string()),
             ("--listen", endpoint.to_owned()),
             ("--period", period.to_string()),
@@ -171,7 +180,15 @@ impl TourRobot for ProcessRobot {
             .map_err(|e| drive_error(e.to_string()))?;
         // No ground truth from another robot: the trajectory is the estimate.
         let estimate = |_: &ZenohRobot, s: &StepView<'_>| s.estimate;
-        let result = drive_mission(scenario, &mut robot, exec, sequence, options, estimate, |_| {});
+        let result = drive_mission(
+            scenario,
+            &mut robot,
+            exec,
+            sequence,
+            options,
+            estimate,
+            |_| {},
+        );
         drop(robot); // the zero twist
         match result {
             Ok(r) => Ok(r),

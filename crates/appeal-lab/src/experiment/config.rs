@@ -356,7 +356,10 @@ impl ExperimentConfig {
             if !(robot.timeout.is_finite() && robot.timeout > 0.0) {
                 return Err(err(
                     "evaluate.robot.timeout",
-                    format!("must be a positive number of seconds, got {}", robot.timeout),
+                    format!(
+                        "must be a positive number of seconds, got {}",
+                        robot.timeout
+                    ),
                 ));
             }
         }
@@ -507,7 +510,10 @@ mod tests {
         assert_eq!(back.evaluate.robot.unwrap().command, robot.command);
         for (text, field) in [
             ("[evaluate.robot]\ncommand = []\n", "evaluate.robot.command"),
-            ("[evaluate.robot]\ncommand = [\" \"]\n", "evaluate.robot.command"),
+            (
+                "[evaluate.robot]\ncommand = [\" \"]\n",
+                "evaluate.robot.command",
+            ),
             (
                 "[evaluate.robot]\ncommand = [\"x\"]\ntimeout = 0\n",
                 "evaluate.robot.timeout",
