@@ -22,8 +22,9 @@ use std::time::{Duration, Instant};
 /// Starts `process` once per tour, on its own loopback port.
 pub struct ProcessRobot {
     process: RobotProcess,
-    /// The scenario's map as a map_server map, written once (the program loads it).
-    map_dir: tempfile::TempDir,
+    /// The scenario's map as a map_server map, written once (the program loads it); removed
+    /// when the experiment ends.
+    _map_dir: tempfile::TempDir,
     map_yaml: PathBuf,
 }
 
@@ -40,7 +41,7 @@ impl ProcessRobot {
         )?;
         Ok(ProcessRobot {
             process,
-            map_dir,
+            _map_dir: map_dir,
             map_yaml,
         })
     }
@@ -136,7 +137,6 @@ impl TourRobot for ProcessRobot {
         seed: u64,
         options: &MissionOptions,
     ) -> Result<MissionResult, MissionError> {
-        let _ = &self.map_dir; // kept alive for as long as tours are driven
         let port = free_port().map_err(|e| drive_error(format!("no free loopback port: {e}")))?;
         let endpoint = format!("tcp/127.0.0.1:{port}");
         let program = self.process.command[0].clone();
