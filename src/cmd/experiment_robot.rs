@@ -69,8 +69,8 @@ impl ProcessRobot {
             ("--fov-deg", l.fov_deg.to_string()),
             ("--range-max", l.range_max.to_string()),
         ] {
-            args.push(flag.to_owned());
-            args.push(value);
+            // One word each: argparse would take a value with a leading minus for a flag.
+            args.push(format!("{flag}={value}"));
         }
         args.push("--lockstep".into());
         args.push("--exit-on-eof".into());
