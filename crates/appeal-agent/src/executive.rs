@@ -11,7 +11,7 @@
 
 use crate::config::ConfigError;
 use crate::domain::{Classifier, ExpansionRecord, NavDomain, NavTask};
-use crate::expansion::ExpansionPolicy;
+use crate::expansion::{ExpansionPolicy, Running};
 use crate::localizer::Localizer;
 use crate::log::{
     APPROACH_LOG_FORMAT, APPROACH_LOG_VERSION, ApproachRecord, TaskOutcome, TaskReport,
@@ -77,6 +77,11 @@ struct Active {
     approaches: usize,
     recoveries: usize,
     distance: f64,
+    /// The running ApproachPoint when the expansion policy chose it: its MDPgoto and expansion
+    /// index, for projection while driving to replace.
+    chosen: Option<(NodeId, usize)>,
+    /// A synchronous projection's robot-time cost: the robot stands still until then.
+    hold_until: Duration,
 }
 
 /// MoveBackward is told of seen obstacles within its distance plus this (m) of the robot: the
@@ -228,8 +233,16 @@ impl Executive {
             self.finish(a, TaskOutcome::Failed(Failure::Timeout), events);
             return Twist::STOP;
         }
+        self.swap_if_better(&mut a, events);
         let perception = Perception::new(obs, self.pose);
+        // The control step rounds a projection's cost to whole periods.
+        let half_period = Duration::from_secs_f64(self.world.config().control_period / 2.0);
         for _ in 0..MAX_TASKS_PER_TICK {
+            if self.now + half_period < a.hold_until {
+                // Projecting synchronously: the robot stands still while the search runs.
+                self.active = Some(a);
+                return Twist::STOP;
+            }
             if let Some(cmd) = self.tick_running(&mut a, &perception, events) {
                 self.active = Some(a);
                 return cmd;
@@ -273,6 +286,36 @@ impl Executive {
         self.saturated_ticks += 1;
         self.active = Some(a);
         Twist::STOP
+    }
+
+    /// Projection while driving: when the expansion policy has found a better plan than the
+    /// running ApproachPoint, the HTN's plan transformation throws away its MDPgoto's expansion
+    /// (the ApproachPoint, its running elementary task, the MDPgoto after it) and has MDPgoto
+    /// expanded afresh from where the robot is — by the swap's expansion. The replaced
+    /// ApproachPoint is logged with the swap.
+    fn swap_if_better(&mut self, a: &mut Active, events: &mut Vec<ExecEvent>) {
+        let Some((goto, index)) = a.chosen else {
+            return;
+        };
+        let running = Running {
+            world: &self.world,
+            goal: a.route.goal,
+            pose: self.pose,
+            now: self.now,
+            index,
+        };
+        let Some(swap) = self.expansion.poll(&running) else {
+            return;
+        };
+        if a.plan.reexpand(goto, self.now).is_err() {
+            return;
+        }
+        // Halted: the elementary task of the new ApproachPoint commands from this tick on.
+        a.running = None;
+        if let Some((_, record)) = a.approach.as_mut() {
+            record.swapped = Some(swap);
+        }
+        self.close_approach_if_settled(a, events);
     }
 
     /// Ticks the running elementary task: its command while it runs; when it ended, its outcome
@@ -441,6 +484,8 @@ impl Executive {
                         approaches: 0,
                         recoveries: 0,
                         distance: 0.0,
+                        chosen: None,
+                        hold_until: self.now,
                     });
                     return true;
                 }
@@ -514,9 +559,23 @@ impl Executive {
             duration: 0.0,
             failure: None,
             end_pose: exp.pose,
+            swapped: None,
         };
         if exp.attempt > 0 {
             a.recoveries += 1;
+        }
+        a.chosen = exp
+            .choice
+            .as_ref()
+            .filter(|_| exp.attempt == 0)
+            .map(|_| (exp.node, exp.chosen.index));
+        let charged = exp
+            .choice
+            .as_ref()
+            .and_then(|c| c.projection.as_ref())
+            .map_or(0.0, |p| p.charged);
+        if charged > 0.0 {
+            a.hold_until = self.now + Duration::from_secs_f64(charged);
         }
         a.seq += 1;
         a.approaches += 1;
@@ -554,6 +613,7 @@ impl Executive {
             .map(|t| t.label.to_string())
             .collect();
         let (_, mut record) = a.approach.take().expect("checked");
+        a.chosen = None;
         a.recoveries += methods.len().saturating_sub(1);
         record.methods = methods;
         record.failure = failure;

@@ -93,6 +93,10 @@ pub struct ProjectionSummary {
     pub waypoints: Vec<Vec2>,
     /// CPU time of the search, µs (for reports only; never used in a decision).
     pub micros: u64,
+    /// Robot time the robot stood still for this search, s: its nodes ×
+    /// `projection.seconds_per_node` in synchronous mode, 0 when it ran while the robot drove.
+    #[serde(default)]
+    pub charged: f64,
 }
 
 /// What a projecting policy did over a run, for `summary.json` and the benchmarks.
@@ -106,11 +110,15 @@ pub struct PolicyStats {
     pub nodes: u64,
     /// CPU time of each search, µs.
     pub micros: Vec<u64>,
-    /// Asynchronous mode: results used, results not ready in time, results for a state the robot
+    /// Background modes: answers used (they arrived while their ApproachPoint ran and confirmed
+    /// it or replaced it), answers that came after it had ended, answers for a state the robot
     /// did not end up in.
     pub used: u64,
     pub late: u64,
     pub stale: u64,
+    /// Running ApproachPoints replaced by a better plan a background answer found.
+    #[serde(default)]
+    pub swaps: u64,
 }
 
 impl PolicyStats {
@@ -138,6 +146,41 @@ pub trait ExpansionPolicy: Send {
     fn stats(&self) -> Option<PolicyStats> {
         None
     }
+
+    /// Called every control step while the ApproachPoint this policy chose runs: a policy that
+    /// projects while the robot drives answers whether a better plan has been found and the
+    /// running ApproachPoint is to be replaced. The executive then swaps it through the HTN's
+    /// plan transformation and the next [`choose`](Self::choose) is the swap's expansion.
+    fn poll(&mut self, _running: &Running<'_>) -> Option<Swap> {
+        None
+    }
+}
+
+/// The running ApproachPoint, as the policy that chose it sees it while the robot drives.
+pub struct Running<'a> {
+    pub world: &'a World,
+    pub goal: Vec2,
+    /// The pose estimate now.
+    pub pose: Pose2,
+    /// Robot time now.
+    pub now: Duration,
+    /// Its expansion index.
+    pub index: usize,
+}
+
+/// A better plan found while the robot drove: the running ApproachPoint (expansion `from`) is
+/// replaced by expansion `to`, expanded from where the robot is.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Swap {
+    pub from: usize,
+    pub to: usize,
+    /// Predicted seconds to the goal saved against keeping the running step.
+    pub gain: f64,
+    /// Robot time the projection started (at the decision), and when its answer arrived, s.
+    pub asked: f64,
+    pub arrived: f64,
+    /// Search nodes the answer took.
+    pub nodes: usize,
 }
 
 impl<P: ExpansionPolicy + ?Sized> ExpansionPolicy for Box<P> {
@@ -149,6 +192,9 @@ impl<P: ExpansionPolicy + ?Sized> ExpansionPolicy for Box<P> {
     }
     fn stats(&self) -> Option<PolicyStats> {
         (**self).stats()
+    }
+    fn poll(&mut self, running: &Running<'_>) -> Option<Swap> {
+        (**self).poll(running)
     }
 }
 

@@ -5,6 +5,7 @@
 //! JSON lines, one [`ApproachRecord`] per line, each carrying `"format": "appeal-approach"` and
 //! `"version"`. Its [`features`](ApproachRecord::features) are computed by the same function projection uses.
 
+use crate::expansion::Swap;
 use crate::features::Features;
 use appeal_core::{Failure, Pose2, Vec2};
 use serde::{Deserialize, Serialize};
@@ -79,6 +80,11 @@ pub struct ApproachRecord {
     pub failure: Option<Failure>,
     /// Pose estimate at the end.
     pub end_pose: Pose2,
+    /// When projection while driving replaced it by a better plan before it ended: by which
+    /// expansion, when, and the predicted gain. Its duration is then only the part driven, and it
+    /// is no training example.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub swapped: Option<Swap>,
 }
 
 impl ApproachRecord {

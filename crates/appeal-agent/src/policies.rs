@@ -1,6 +1,8 @@
 //! Expansion policies by name, as users write them on the command line and in experiment files.
 //!
-//! `default`, `random`, `coded`, `proj` (no horizon) and `proj:K` (horizon K).
+//! `default`, `random`, `coded`, `proj` (no horizon) and `proj:K` (horizon K); `proj:async` and
+//! `proj:K:async` project while the robot drives (deterministic in robot time, see
+//! [`ProjectionMode::Background`]).
 
 use crate::coded::CodedPolicy;
 use crate::config::AgentConfig;
@@ -26,12 +28,15 @@ pub enum PolicySpec {
     Coded,
     /// Plan projection with a learned cost model; `None` = no horizon (PROJ), `Some(k)` = PROJ(k).
     Proj(Option<u32>),
+    /// The same, projecting while the robot drives and swapping the running ApproachPoint when a
+    /// better plan is found (`proj:async`, `proj:K:async`).
+    ProjAsync(Option<u32>),
 }
 
 /// A policy name that is not one of the known ones.
 #[derive(Debug, Error, PartialEq, Eq)]
 #[error(
-    "unknown expansion policy `{0}`: expected default, random, coded, proj or proj:K (K a whole number)"
+    "unknown expansion policy `{0}`: expected default, random, coded, proj, proj:K, proj:async or proj:K:async (K a whole number)"
 )]
 pub struct UnknownPolicy(pub String);
 
@@ -39,6 +44,15 @@ impl FromStr for PolicySpec {
     type Err = UnknownPolicy;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         let lower = s.trim().to_ascii_lowercase();
+        if let Some(sync) = lower
+            .strip_suffix(":async")
+            .or_else(|| lower.strip_suffix("-async"))
+        {
+            return match sync.parse::<PolicySpec>() {
+                Ok(PolicySpec::Proj(k)) => Ok(PolicySpec::ProjAsync(k)),
+                _ => Err(UnknownPolicy(s.to_owned())),
+            };
+        }
         match lower.as_str() {
             "default" => Ok(PolicySpec::Default),
             "random" => Ok(PolicySpec::Random),
@@ -69,10 +83,14 @@ impl TryFrom<String> for PolicySpec {
 
 impl From<PolicySpec> for String {
     fn from(p: PolicySpec) -> String {
-        p.to_string()
-            .to_ascii_lowercase()
-            .replace('(', ":")
-            .replace(')', "")
+        match p {
+            PolicySpec::ProjAsync(k) => format!("{}:async", String::from(PolicySpec::Proj(k))),
+            _ => p
+                .to_string()
+                .to_ascii_lowercase()
+                .replace('(', ":")
+                .replace(')', ""),
+        }
     }
 }
 
@@ -85,6 +103,7 @@ impl fmt::Display for PolicySpec {
             PolicySpec::Coded => f.write_str("CODED"),
             PolicySpec::Proj(None) => f.write_str("PROJ"),
             PolicySpec::Proj(Some(k)) => write!(f, "PROJ({k})"),
+            PolicySpec::ProjAsync(k) => write!(f, "{}-ASYNC", PolicySpec::Proj(*k)),
         }
     }
 }
@@ -101,10 +120,11 @@ pub enum PolicyError {
 impl PolicySpec {
     /// Whether the policy needs a learned cost model.
     pub fn needs_model(&self) -> bool {
-        matches!(self, PolicySpec::Proj(_))
+        matches!(self, PolicySpec::Proj(_) | PolicySpec::ProjAsync(_))
     }
 
-    /// Builds the policy. `seed` feeds RANDOM; `model` and `mode` serve PROJ.
+    /// Builds the policy. `seed` feeds RANDOM; `model` and `mode` serve PROJ (PROJ-ASYNC is always
+    /// [`ProjectionMode::Background`]).
     pub fn build(
         &self,
         world: &Arc<World>,
@@ -117,11 +137,15 @@ impl PolicySpec {
             PolicySpec::Default => Ok(Box::new(DefaultPolicy::new(config.default_index()))),
             PolicySpec::Random => Ok(Box::new(RandomPolicy::new(seed))),
             PolicySpec::Coded => Ok(Box::new(CodedPolicy::new(config.coded))),
-            PolicySpec::Proj(horizon) => {
+            PolicySpec::Proj(horizon) | PolicySpec::ProjAsync(horizon) => {
                 let model = model.ok_or(PolicyError::NeedsModel(*self))?;
                 let config = ProjectionConfig {
                     horizon: *horizon,
                     ..config.projection
+                };
+                let mode = match self {
+                    PolicySpec::ProjAsync(_) => ProjectionMode::Background,
+                    _ => mode,
                 };
                 Ok(Box::new(ProjectionPolicy::new(model, config, mode, world)?))
             }
@@ -135,7 +159,16 @@ mod tests {
 
     #[test]
     fn names_round_trip() {
-        for s in ["default", "random", "coded", "proj", "proj:1", "proj:12"] {
+        for s in [
+            "default",
+            "random",
+            "coded",
+            "proj",
+            "proj:1",
+            "proj:12",
+            "proj:async",
+            "proj:1:async",
+        ] {
             let p: PolicySpec = s.parse().unwrap();
             assert_eq!(String::from(p), s);
         }
@@ -144,6 +177,12 @@ mod tests {
             PolicySpec::Proj(Some(3))
         );
         assert!("proj:x".parse::<PolicySpec>().is_err());
+        assert_eq!(
+            "PROJ(1)-ASYNC".parse::<PolicySpec>().unwrap(),
+            PolicySpec::ProjAsync(Some(1))
+        );
+        assert_eq!(PolicySpec::ProjAsync(None).to_string(), "PROJ-ASYNC");
+        assert!("coded:async".parse::<PolicySpec>().is_err());
         assert!(
             "fast"
                 .parse::<PolicySpec>()

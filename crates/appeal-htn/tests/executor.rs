@@ -648,6 +648,70 @@ fn reexpand_swaps_in_a_new_expansion() {
 }
 
 #[test]
+fn reexpand_a_nested_mdpgoto_swaps_the_running_approach_point_mid_plan() {
+    // Projection while driving (issue 15): the second ApproachPoint is running, in its recovery
+    // alternative, when a better plan is found. Only its MDPgoto's expansion is thrown away; the
+    // steps already driven and the expansions above stay as they were.
+    let mut d = NavDomain::new();
+    let mut plan = Plan::new(&d, Nav::MdpGoto(9));
+    let Step::Execute { id: first, task } = plan.next(&mut d, secs(0)) else {
+        panic!()
+    };
+    assert_eq!(task, Nav::SetTarget(1));
+    d.pos = 1;
+    plan.report(first, Outcome::Done, secs(1)).unwrap();
+    let Step::Execute { id, task } = plan.next(&mut d, secs(1)) else {
+        panic!()
+    };
+    assert_eq!(task, Nav::SetTarget(2));
+    plan.report(id, Outcome::Failed(Fail::Stuck), secs(2)).unwrap();
+    let Step::Execute { id: turning, task } = plan.next(&mut d, secs(2)) else {
+        panic!()
+    };
+    assert_eq!(task, Nav::TurnTo(2));
+    let approach = plan.get(turning).unwrap().parent().unwrap();
+    let nested = plan.get(approach).unwrap().parent().unwrap();
+    assert_ne!(nested, plan.root());
+    assert_eq!(plan.get(nested).unwrap().task(), &Nav::MdpGoto(9));
+    // The swap: the running TurnTo is stopped, its ApproachPoint and the MDPgoto after it are
+    // cancelled, and the nested MDPgoto is expanded afresh by the 4 m step.
+    d.order = [4, 2, 1];
+    assert_eq!(plan.reexpand(nested, secs(3)), Ok(Some(turning)));
+    assert_eq!(plan.get(turning).unwrap().status(), &Status::Cancelled);
+    assert_eq!(plan.get(approach).unwrap().status(), &Status::Cancelled);
+    let Step::Execute { id, task } = plan.next(&mut d, secs(3)) else {
+        panic!()
+    };
+    assert_eq!(task, Nav::SetTarget(5));
+    assert!(d.calls.contains(&(Nav::MdpGoto(9), 0, None)));
+    let n = plan.get(nested).unwrap().attempts();
+    assert_eq!(
+        n.iter()
+            .map(|a| (a.label.to_string(), a.outcome.clone()))
+            .collect::<Vec<_>>()[0],
+        ("1 m".to_string(), AttemptOutcome::Superseded)
+    );
+    assert_eq!(n[1].label, "4 m");
+    // Above it, nothing changed: the first step is done, the root's expansion still running.
+    assert_eq!(plan.get(first).unwrap().status(), &Status::Done);
+    let root = plan.get(plan.root()).unwrap().attempts();
+    assert_eq!(root.len(), 1);
+    assert!(root[0].outcome.is_in_progress());
+    // A task of the settled first step cannot be re-expanded: it is no longer live.
+    let done_approach = plan.get(first).unwrap().parent().unwrap();
+    assert_eq!(
+        plan.reexpand(done_approach, secs(3)),
+        Err(PlanError::Settled { id: done_approach })
+    );
+    d.pos = 5;
+    plan.report(id, Outcome::Done, secs(5)).unwrap();
+    d.pos = 5;
+    let r = run(&mut plan, &mut d, |_, _| Outcome::Done);
+    assert_eq!(r.end, Step::Finished);
+    assert_eq!(d.pos, 9);
+}
+
+#[test]
 fn snapshot_serializes_and_reads_back() {
     let mut d = NavDomain::new();
     let mut plan = Plan::new(&d, Nav::MdpGoto(2));

@@ -21,14 +21,18 @@
 //! PROJ(k) allows every expansion within the horizon k and only the default expansion beyond it;
 //! PROJ has no horizon. The search runs again at every MDPgoto expansion.
 //!
-//! [`ProjectionPolicy`] is the expansion policy built on it, synchronous (deterministic: the
-//! search runs when MDPgoto is expanded) or asynchronous (a worker thread projects from the
-//! predicted end of the running ApproachPoint while the robot drives, and the control loop never
-//! waits for it).
+//! [`ProjectionPolicy`] is the expansion policy built on it: synchronous (the search runs when
+//! MDPgoto is expanded and the robot stands still for its robot-time cost), or while the robot
+//! drives — deterministic in robot time (background) or on a worker thread (asynchronous) — with
+//! the running ApproachPoint swapped for a better one when the answer finds it. [`answer`] is the
+//! one search call of a decision, where another backend (a remote service) plugs in.
 
 mod policy;
 mod search;
 mod worker;
 
 pub use policy::{ProjectionMode, ProjectionPolicy};
-pub use search::{ProjectionConfig, ProjectionProblem, ProjectionResult, project};
+pub use search::{
+    ProjectionAnswer, ProjectionConfig, ProjectionProblem, ProjectionResult, SECONDS_PER_NODE,
+    answer, project,
+};

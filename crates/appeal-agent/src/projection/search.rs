@@ -25,7 +25,21 @@ pub struct ProjectionConfig {
     pub heading_tolerance: f64,
     /// Safety bound on the search nodes expanded per decision. Default 100 000.
     pub max_nodes: usize,
+    /// Robot time one search node costs, s: what the search's computation is charged in robot
+    /// time (the synchronous robot stands still that long; a background answer arrives that much
+    /// later). A node count, not the measured CPU time, so runs stay bit-reproducible. Default
+    /// [`SECONDS_PER_NODE`]; 0 makes projection free, as before issue 15.
+    pub seconds_per_node: f64,
+    /// A background answer replaces the running ApproachPoint only when it predicts at least this
+    /// many seconds less to the goal than keeping it. Default 0.25 s.
+    pub swap_gain: f64,
 }
+
+/// The default robot-time cost of one search node: this machine's measured CPU time per node
+/// (about 2 µs, release build; see the README's "Projection while driving") times 50, this
+/// machine against the Pioneer's on-board computer of 2000 (a Pentium-class CPU of a few hundred
+/// MHz) — a stated assumption, not a measurement of that computer.
+pub const SECONDS_PER_NODE: f64 = 2e-6 * 50.0;
 
 impl Default for ProjectionConfig {
     fn default() -> Self {
@@ -34,6 +48,8 @@ impl Default for ProjectionConfig {
             position_tolerance: 0.05,
             heading_tolerance: 5f64.to_radians(),
             max_nodes: 100_000,
+            seconds_per_node: SECONDS_PER_NODE,
+            swap_gain: 0.25,
         }
     }
 }
@@ -267,4 +283,79 @@ pub fn project(problem: &ProjectionProblem<'_>) -> Option<ProjectionResult> {
     }
     result.default_total = searcher.default_rollout(&root);
     Some(result)
+}
+
+/// What one projection request answers: the cheapest plan from the state, and what the plan
+/// would be predicted to take if its first step were `keep` instead (the running ApproachPoint).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ProjectionAnswer {
+    pub best: Option<ProjectionResult>,
+    /// Predicted time to the goal with `keep` first and the cheapest plan after it, s.
+    pub keep_total: Option<f64>,
+    /// Search nodes expanded for both, which is what the answer costs.
+    pub nodes: usize,
+}
+
+impl ProjectionAnswer {
+    /// Predicted seconds saved by the best plan over keeping the running step (0 when unknown).
+    pub fn gain(&self) -> f64 {
+        match (&self.best, self.keep_total) {
+            (Some(b), Some(k)) => (k - b.total).max(0.0),
+            _ => 0.0,
+        }
+    }
+}
+
+/// The one projection call of a decision: [`project`] from the state, and, when `keep` is given
+/// and differs from the best first step, the cost of keeping it. A remote or other backend
+/// substitutes this function.
+pub fn answer(problem: &ProjectionProblem<'_>, keep: Option<usize>) -> ProjectionAnswer {
+    let best = project(problem);
+    let mut nodes = best.as_ref().map_or(0, |b| b.nodes);
+    let keep_total = match (&best, keep) {
+        (Some(b), Some(k)) if b.first() == Some(k) => Some(b.total),
+        (Some(_), Some(k)) => {
+            let (total, n) = keeping(problem, k);
+            nodes += n;
+            total
+        }
+        _ => None,
+    };
+    ProjectionAnswer {
+        best,
+        keep_total,
+        nodes,
+    }
+}
+
+/// Predicted time to the goal when expansion `index` is taken first from the problem's state and
+/// the cheapest plan after it; and the nodes it took.
+fn keeping(problem: &ProjectionProblem<'_>, index: usize) -> (Option<f64>, usize) {
+    let config = problem.world.config();
+    let path = problem.path;
+    if path.points().is_empty() || index >= config.expansions.len() {
+        return (None, 0);
+    }
+    let s0 = problem.s0.clamp(0.0, path.length());
+    let Some(here) = path.point_at(s0) else {
+        return (None, 0);
+    };
+    let c = candidate(config, path, problem.goal, s0, index);
+    let v_max = problem.world.behaviour().config().dwa.max_speed;
+    let features =
+        PathIndex::new(problem.world, path).features(Pose2::new(here.x, here.y, problem.theta0), s0, c.s_end);
+    let first = problem.model.predict(&features, c.distance, v_max);
+    if c.reaches_goal {
+        return (Some(first), 1);
+    }
+    let (_, theta) = c.end_state(path);
+    let rest = project(&ProjectionProblem {
+        s0: c.s_end,
+        theta0: theta,
+        ..*problem
+    });
+    match rest {
+        Some(r) => (Some(first + r.total), r.nodes + 1),
+        None => (None, 1),
+    }
 }

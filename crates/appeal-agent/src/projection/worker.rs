@@ -1,7 +1,7 @@
-//! The background projection worker: projects from where the running ApproachPoint is predicted
-//! to end, while the robot drives, so the answer is ready when MDPgoto is expanded next.
+//! The background projection worker: projects from the state at the decision while the robot
+//! drives the ApproachPoint then started, against the wall clock (the web, a real robot).
 
-use super::search::{ProjectionConfig, ProjectionProblem, ProjectionResult, project};
+use super::search::{ProjectionAnswer, ProjectionConfig, ProjectionProblem, answer};
 use crate::cost_model::CostModel;
 use crate::world::World;
 use appeal_core::Vec2;
@@ -18,16 +18,15 @@ pub(crate) struct Request {
     pub goal: Vec2,
     pub s0: f64,
     pub theta0: f64,
+    /// The expansion taken at the decision (the running step the answer is compared with).
+    pub keep: usize,
     pub config: ProjectionConfig,
 }
 
 /// Its answer.
 pub(crate) struct Response {
     pub id: u64,
-    /// Where the projection started (the predicted end of the running ApproachPoint).
-    pub start: Vec2,
-    pub goal: Vec2,
-    pub result: Option<ProjectionResult>,
+    pub answer: ProjectionAnswer,
     pub micros: u64,
 }
 
@@ -60,12 +59,9 @@ impl Worker {
                         theta0: req.theta0,
                         config: req.config,
                     };
-                    let result = project(&problem);
                     let response = Response {
                         id: req.id,
-                        start: req.path.point_at(req.s0).unwrap_or(req.goal),
-                        goal: req.goal,
-                        result,
+                        answer: answer(&problem, Some(req.keep)),
                         micros: started.elapsed().as_micros() as u64,
                     };
                     if resp_tx.send(response).is_err() {

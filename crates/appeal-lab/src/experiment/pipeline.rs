@@ -153,6 +153,9 @@ pub struct MethodSummary {
     pub failures_by_reason: BTreeMap<String, usize>,
     pub recoveries: usize,
     pub approaches: usize,
+    /// A projecting method's counts over its runs (searches, nodes, background answers used,
+    /// swaps).
+    pub projection: Option<crate::experiment::record::ProjectionCounts>,
 }
 
 /// Everything an experiment produced.
@@ -647,6 +650,10 @@ fn statistics(
                     .map(|t| t.recoveries)
                     .sum(),
                 approaches: mine.iter().map(|r| r.result.approaches).sum(),
+                projection: mine
+                    .iter()
+                    .filter_map(|r| r.result.projection)
+                    .reduce(|a, b| a.plus(b)),
             })
         })
         .collect::<Result<Vec<_>, StatsError>>()?;

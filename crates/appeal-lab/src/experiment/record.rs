@@ -22,6 +22,49 @@ pub struct RunRecord {
     pub changed_decision: Option<Decision>,
     /// The first decision that projected at all.
     pub first_projection: Option<Decision>,
+    /// What a projecting policy did (counts only: CPU times are not reproducible).
+    #[serde(default)]
+    pub projection: Option<ProjectionCounts>,
+}
+
+/// The reproducible part of a projecting policy's statistics.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ProjectionCounts {
+    pub decisions: u64,
+    pub searches: u64,
+    pub nodes: u64,
+    /// Background answers used, late, stale; running ApproachPoints swapped.
+    pub used: u64,
+    pub late: u64,
+    pub stale: u64,
+    pub swaps: u64,
+}
+
+impl ProjectionCounts {
+    pub fn of(s: &appeal_agent::PolicyStats) -> Self {
+        ProjectionCounts {
+            decisions: s.decisions,
+            searches: s.searches,
+            nodes: s.nodes,
+            used: s.used,
+            late: s.late,
+            stale: s.stale,
+            swaps: s.swaps,
+        }
+    }
+
+    /// The sum of two runs' counts.
+    pub fn plus(self, o: Self) -> Self {
+        ProjectionCounts {
+            decisions: self.decisions + o.decisions,
+            searches: self.searches + o.searches,
+            nodes: self.nodes + o.nodes,
+            used: self.used + o.used,
+            late: self.late + o.late,
+            stale: self.stale + o.stale,
+            swaps: self.swaps + o.swaps,
+        }
+    }
 }
 
 impl RunRecord {
@@ -50,6 +93,7 @@ impl RunRecord {
                 .find(|x| x.attempt == 0 && x.chosen.index != default_index)
                 .map(Decision::from),
             first_projection: result.expansions.iter().find(projected).map(Decision::from),
+            projection: result.policy_stats.as_ref().map(ProjectionCounts::of),
         }
     }
 

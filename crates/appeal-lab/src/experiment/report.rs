@@ -166,6 +166,7 @@ fn summary_json(result: &ExperimentResult) -> String {
                 "failures_by_reason": s.failures_by_reason,
                 "recoveries": s.recoveries,
                 "approach_points": s.approaches,
+                "projection": s.projection,
             })
         })
         .collect();
