@@ -80,8 +80,6 @@ struct Active {
     /// The running ApproachPoint when the expansion policy chose it: its MDPgoto and expansion
     /// index, for projection while driving to replace.
     chosen: Option<(NodeId, usize)>,
-    /// A synchronous projection's robot-time cost: the robot stands still until then.
-    hold_until: Duration,
 }
 
 /// MoveBackward is told of seen obstacles within its distance plus this (m) of the robot: the
@@ -103,6 +101,8 @@ pub struct Executive {
     /// The plan of the task that ended last (for `plan.txt`).
     last_plan: Option<NavPlan>,
     world_model: Option<WorldModel>,
+    /// Robot time synchronous projection has cost and the robot has not yet stood still for, s.
+    owed: f64,
 }
 
 /// How many elementary tasks may finish within one control step before the executive waits for
@@ -140,6 +140,7 @@ impl Executive {
             now: Duration::ZERO,
             saturated_ticks: 0,
             last_plan: None,
+            owed: 0.0,
         })
     }
 
@@ -235,11 +236,12 @@ impl Executive {
         }
         self.swap_if_better(&mut a, events);
         let perception = Perception::new(obs, self.pose);
-        // The control step rounds a projection's cost to whole periods.
-        let half_period = Duration::from_secs_f64(self.world.config().control_period / 2.0);
+        let period = self.world.config().control_period;
         for _ in 0..MAX_TASKS_PER_TICK {
-            if self.now + half_period < a.hold_until {
-                // Projecting synchronously: the robot stands still while the search runs.
+            if self.owed >= period / 2.0 {
+                // Projecting synchronously: the robot stands still while the search runs, in
+                // whole control periods, the remainder carried to the next search.
+                self.owed -= period;
                 self.active = Some(a);
                 return Twist::STOP;
             }
@@ -485,7 +487,6 @@ impl Executive {
                         recoveries: 0,
                         distance: 0.0,
                         chosen: None,
-                        hold_until: self.now,
                     });
                     return true;
                 }
@@ -574,9 +575,7 @@ impl Executive {
             .as_ref()
             .and_then(|c| c.projection.as_ref())
             .map_or(0.0, |p| p.charged);
-        if charged > 0.0 {
-            a.hold_until = self.now + Duration::from_secs_f64(charged);
-        }
+        self.owed += charged;
         a.seq += 1;
         a.approaches += 1;
         events.push(ExecEvent::Expanded(Box::new(exp)));
