@@ -74,10 +74,15 @@ fn drive(mode: ProjectionMode, seconds_per_node: f64, seed: u64) -> Outcome {
         goal: Vec2::new(12.5, 1.1),
     });
     let mut events = Vec::new();
-    run(&mut robot, &mut exec, Duration::from_secs(300), |_, step| {
-        events.extend(step.events.iter().cloned());
-        Flow::Continue
-    })
+    run(
+        &mut robot,
+        &mut exec,
+        Duration::from_secs(300),
+        |_, step| {
+            events.extend(step.events.iter().cloned());
+            Flow::Continue
+        },
+    )
     .unwrap();
     let stats = exec.expansion_policy().stats().unwrap();
     let mut out = Outcome {
@@ -111,7 +116,10 @@ fn a_background_answer_swaps_the_running_approach_point() {
     assert_eq!(first.expansion, 1.0);
     let swap = first.swapped.expect("the first, default step was swapped");
     assert_eq!((swap.from, swap.to), (0, 2));
-    assert!(swap.gain >= ProjectionConfig::default().swap_gain, "{swap:?}");
+    assert!(
+        swap.gain >= ProjectionConfig::default().swap_gain,
+        "{swap:?}"
+    );
     let cost = swap.nodes as f64 * SLOW;
     assert!(swap.arrived + 1e-9 >= swap.asked + cost, "{swap:?}");
     assert!(swap.arrived < swap.asked + cost + 0.1 + 1e-9, "{swap:?}");

@@ -664,7 +664,8 @@ fn reexpand_a_nested_mdpgoto_swaps_the_running_approach_point_mid_plan() {
         panic!()
     };
     assert_eq!(task, Nav::SetTarget(2));
-    plan.report(id, Outcome::Failed(Fail::Stuck), secs(2)).unwrap();
+    plan.report(id, Outcome::Failed(Fail::Stuck), secs(2))
+        .unwrap();
     let Step::Execute { id: turning, task } = plan.next(&mut d, secs(2)) else {
         panic!()
     };

@@ -14,7 +14,9 @@
 //! [`ProjectionConfig::swap_gain`] over keeping the running step, the running ApproachPoint is
 //! swapped for that expansion, expanded from where the robot is by then.
 
-use super::search::{ProjectionAnswer, ProjectionConfig, ProjectionProblem, ProjectionResult, answer};
+use super::search::{
+    ProjectionAnswer, ProjectionConfig, ProjectionProblem, ProjectionResult, answer,
+};
 use super::worker::{Request, Worker};
 use crate::cost_model::CostModel;
 use crate::expansion::{
@@ -180,7 +182,10 @@ impl ProjectionPolicy {
             }
         };
         // A step to the goal is the last one: nothing to improve on.
-        if s.candidates.get(choice.index).is_some_and(|c| !c.reaches_goal) {
+        if s.candidates
+            .get(choice.index)
+            .is_some_and(|c| !c.reaches_goal)
+        {
             self.ask(s, choice.index);
         }
         choice
@@ -206,7 +211,8 @@ impl ProjectionPolicy {
                 let started = Instant::now();
                 let found = answer(&self.problem(s), Some(keep));
                 let micros = started.elapsed().as_micros() as u64;
-                let cost = Duration::from_secs_f64(found.nodes as f64 * self.config.seconds_per_node);
+                let cost =
+                    Duration::from_secs_f64(found.nodes as f64 * self.config.seconds_per_node);
                 Some((found, s.now + cost, micros))
             }
         };

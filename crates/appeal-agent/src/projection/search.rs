@@ -342,8 +342,11 @@ fn keeping(problem: &ProjectionProblem<'_>, index: usize) -> (Option<f64>, usize
     };
     let c = candidate(config, path, problem.goal, s0, index);
     let v_max = problem.world.behaviour().config().dwa.max_speed;
-    let features =
-        PathIndex::new(problem.world, path).features(Pose2::new(here.x, here.y, problem.theta0), s0, c.s_end);
+    let features = PathIndex::new(problem.world, path).features(
+        Pose2::new(here.x, here.y, problem.theta0),
+        s0,
+        c.s_end,
+    );
     let first = problem.model.predict(&features, c.distance, v_max);
     if c.reaches_goal {
         return (Some(first), 1);
