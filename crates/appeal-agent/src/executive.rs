@@ -11,7 +11,7 @@
 
 use crate::config::ConfigError;
 use crate::domain::{Classifier, ExpansionRecord, NavDomain, NavTask};
-use crate::expansion::ExpansionPolicy;
+use crate::expansion::{ExpansionPolicy, Running};
 use crate::localizer::Localizer;
 use crate::log::{
     APPROACH_LOG_FORMAT, APPROACH_LOG_VERSION, ApproachRecord, TaskOutcome, TaskReport,
@@ -77,6 +77,9 @@ struct Active {
     approaches: usize,
     recoveries: usize,
     distance: f64,
+    /// The running ApproachPoint when the expansion policy chose it: its MDPgoto and expansion
+    /// index, for projection while driving to replace.
+    chosen: Option<(NodeId, usize)>,
 }
 
 /// MoveBackward is told of seen obstacles within its distance plus this (m) of the robot: the
@@ -100,6 +103,8 @@ pub struct Executive {
     world_model: Option<WorldModel>,
     /// Since when the localizer has been relocalizing (it found itself lost).
     relocalizing_since: Option<Duration>,
+    /// Robot time synchronous projection has cost and the robot has not yet stood still for, s.
+    owed: f64,
 }
 
 /// While the localizer relocalizes, the robot turns on the spot (fresh scans from every side, no
@@ -142,6 +147,7 @@ impl Executive {
             saturated_ticks: 0,
             last_plan: None,
             relocalizing_since: None,
+            owed: 0.0,
         })
     }
 
@@ -244,8 +250,17 @@ impl Executive {
             self.active = Some(a);
             return turn;
         }
+        self.swap_if_better(&mut a, events);
         let perception = Perception::new(obs, self.pose);
+        let period = self.world.config().control_period;
         for _ in 0..MAX_TASKS_PER_TICK {
+            if self.owed >= period / 2.0 {
+                // Projecting synchronously: the robot stands still while the search runs, in
+                // whole control periods, the remainder carried to the next search.
+                self.owed -= period;
+                self.active = Some(a);
+                return Twist::STOP;
+            }
             if let Some(cmd) = self.tick_running(&mut a, &perception, events) {
                 self.active = Some(a);
                 return cmd;
@@ -349,6 +364,37 @@ impl Executive {
         let root = a.plan.root();
         // Not started yet (nothing expanded): nothing to throw away.
         let _ = a.plan.reexpand(root, self.now);
+        a.chosen = None;
+    }
+
+    /// Projection while driving: when the expansion policy has found a better plan than the
+    /// running ApproachPoint, the HTN's plan transformation throws away its MDPgoto's expansion
+    /// (the ApproachPoint, its running elementary task, the MDPgoto after it) and has MDPgoto
+    /// expanded afresh from where the robot is — by the swap's expansion. The replaced
+    /// ApproachPoint is logged with the swap.
+    fn swap_if_better(&mut self, a: &mut Active, events: &mut Vec<ExecEvent>) {
+        let Some((goto, index)) = a.chosen else {
+            return;
+        };
+        let running = Running {
+            world: &self.world,
+            goal: a.route.goal,
+            pose: self.pose,
+            now: self.now,
+            index,
+        };
+        let Some(swap) = self.expansion.poll(&running) else {
+            return;
+        };
+        if a.plan.reexpand(goto, self.now).is_err() {
+            return;
+        }
+        // Halted: the elementary task of the new ApproachPoint commands from this tick on.
+        a.running = None;
+        if let Some((_, record)) = a.approach.as_mut() {
+            record.swapped = Some(swap);
+        }
+        self.close_approach_if_settled(a, events);
     }
 
     /// Ticks the running elementary task: its command while it runs; when it ended, its outcome
@@ -517,6 +563,7 @@ impl Executive {
                         approaches: 0,
                         recoveries: 0,
                         distance: 0.0,
+                        chosen: None,
                     });
                     return true;
                 }
@@ -590,10 +637,22 @@ impl Executive {
             duration: 0.0,
             failure: None,
             end_pose: exp.pose,
+            swapped: None,
         };
         if exp.attempt > 0 {
             a.recoveries += 1;
         }
+        a.chosen = exp
+            .choice
+            .as_ref()
+            .filter(|_| exp.attempt == 0)
+            .map(|_| (exp.node, exp.chosen.index));
+        let charged = exp
+            .choice
+            .as_ref()
+            .and_then(|c| c.projection.as_ref())
+            .map_or(0.0, |p| p.charged);
+        self.owed += charged;
         a.seq += 1;
         a.approaches += 1;
         events.push(ExecEvent::Expanded(Box::new(exp)));
@@ -630,6 +689,7 @@ impl Executive {
             .map(|t| t.label.to_string())
             .collect();
         let (_, mut record) = a.approach.take().expect("checked");
+        a.chosen = None;
         a.recoveries += methods.len().saturating_sub(1);
         record.methods = methods;
         record.failure = failure;
