@@ -29,7 +29,7 @@ Run:
     # real navigation data from `appeal collect` (target Duration; Episode is an id, no input):
     /tmp/peers-venv/bin/python scripts/compare_modeltrees.py --datasets none \
         --csv nav_office=out/office.csv --csv nav_willow=out/willow.csv --target Duration \
-        --drop Episode --seeds 1-10 --no-timing
+        --drop Episode,Task --seeds 1-10 --no-timing
 Without the peers installed, --learners none still runs appeal alone on the splits.
 """
 import argparse

@@ -245,3 +245,116 @@ fn learn_holds_out_whole_episodes_and_reports_the_row_split_beside() {
         "{err}"
     );
 }
+
+/// `appeal collect`'s layout with tasks: Episode, Task, features, Duration; y = 2a + b plus a
+/// skewed noise (−ln u) from a fixed LCG, so intervals have something to cover.
+fn write_noisy_tasks(path: &Path, seed: u64) {
+    let mut state = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+    let mut uniform = || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((state >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    };
+    let mut s = String::from("Episode,Task,a,b,Duration\n");
+    for e in 0..60 {
+        for t in 1..=5 {
+            for _ in 0..5 {
+                let a = 10.0 * uniform();
+                let b = 3.0 * uniform();
+                let y = 2.0 * a + b + (0.5 + 0.2 * a) * -uniform().ln();
+                s.push_str(&format!("{e},{t},{a},{b},{y}\n"));
+            }
+        }
+    }
+    std::fs::write(path, s).unwrap();
+}
+
+#[test]
+fn learn_calibrates_intervals_and_model_eval_reports_their_coverage() {
+    let dir = tempfile::tempdir().unwrap();
+    let (data, fresh) = (dir.path().join("d.csv"), dir.path().join("fresh.csv"));
+    write_noisy_tasks(&data, 1);
+    write_noisy_tasks(&fresh, 2);
+    let m = dir.path().join("m.json");
+    let o = appeal(&[
+        "learn",
+        data.to_str().unwrap(),
+        "-o",
+        m.to_str().unwrap(),
+        "--quiet",
+        "--unit",
+        "s",
+        "--test-frac",
+        "0.4",
+    ]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(out.contains("prediction intervals (split conformal)"), "{out}");
+    assert!(out.contains("per task"), "{out}");
+    let model = std::fs::read_to_string(&m).unwrap();
+    assert!(model.contains("\"intervals\"") && !model.contains("\"Task\""), "{model}");
+
+    let png = dir.path().join("rel.png");
+    let eval = |extra: &[&str]| {
+        let mut a = vec![
+            "model",
+            "eval",
+            m.to_str().unwrap(),
+            fresh.to_str().unwrap(),
+        ];
+        a.extend_from_slice(extra);
+        appeal(&a)
+    };
+    let o = eval(&["--reliability", png.to_str().unwrap()]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(out.contains("80 % covers") && out.contains("80 % width, s"), "{out}");
+    // The 80 % column of a row: the header's position of "80 % covers" among the columns.
+    let header: Vec<&str> = out
+        .lines()
+        .find(|l| l.starts_with("predicted"))
+        .unwrap()
+        .split("  ")
+        .map(str::trim)
+        .filter(|c| !c.is_empty())
+        .collect();
+    let col = header.iter().position(|c| *c == "80 % covers").unwrap();
+    let covered = |series: &str| -> f64 {
+        let line = out.lines().find(|l| l.starts_with(series)).unwrap();
+        let cells: Vec<&str> = line
+            .split("  ")
+            .map(str::trim)
+            .filter(|c| !c.is_empty())
+            .collect();
+        cells[col].trim_end_matches(" %").parse::<f64>().unwrap()
+    };
+    // 1500 fresh rows and 300 fresh tasks: well inside sampling error of 80 %.
+    let (rows, tasks) = (covered("per row"), covered("per task"));
+    assert!((72.0..=88.0).contains(&rows), "per row {rows}: {out}");
+    assert!((68.0..=92.0).contains(&tasks), "per task {tasks}: {out}");
+    assert!(std::fs::read(&png).unwrap().starts_with(b"\x89PNG"));
+    // The plot is never replaced without --force.
+    let o = eval(&["--reliability", png.to_str().unwrap()]);
+    assert!(!o.status.success());
+    assert!(text(&o).1.contains("already exists"), "{}", text(&o).1);
+    assert!(eval(&["--reliability", png.to_str().unwrap(), "--force"]).status.success());
+
+    // A model file from before intervals: loads, evaluates, claims none.
+    let mut v: serde_json::Value = serde_json::from_str(&model).unwrap();
+    v.as_object_mut().unwrap().remove("intervals");
+    let old = dir.path().join("old.json");
+    std::fs::write(&old, v.to_string()).unwrap();
+    let o = appeal(&["model", "eval", old.to_str().unwrap(), fresh.to_str().unwrap()]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(out.contains("no prediction intervals"), "{out}");
+    // Bad interval data is refused naming the file and the field.
+    v["intervals"] = serde_json::from_str::<serde_json::Value>(&model).unwrap()["intervals"].clone();
+    v["intervals"]["step"]["levels"][0] = serde_json::json!(-1);
+    std::fs::write(&old, v.to_string()).unwrap();
+    let o = appeal(&["model", "eval", old.to_str().unwrap(), fresh.to_str().unwrap()]);
+    let err = text(&o).1;
+    assert!(!o.status.success());
+    assert!(err.contains("old.json") && err.contains("intervals.step.levels[0]"), "{err}");
+}

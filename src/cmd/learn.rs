@@ -15,10 +15,14 @@ use clap::ValueEnum;
 /// The data is CSV with a header row (numeric columns) or ARFF (nominal attributes become 0/1
 /// indicator columns). The target is the last column unless --target names one. With one data
 /// file, a seeded --test-frac is held out for testing: whole groups (episodes) when the data has
-/// the --group column (`appeal collect` writes `Episode`), which is then no model input, and a
+/// the --group column (`appeal collect` writes `Episode`), which is then no model input (nor is its
+/// `Task` column), and a
 /// tree fitted on a split by row is reported beside it (optimistic: rows of one episode are
 /// alike); rows otherwise. --train/--test give the two sets as files instead. Prints the rules, then RMSE, MAE and R² on the training, pruning and
-/// test sets, and saves the model as JSON (never replacing a file without --force).
+/// test sets, and saves the model as JSON (never replacing a file without --force). The model
+/// keeps split-conformal prediction intervals calibrated on half of the held-out episodes (per
+/// example, and per task when the data has a `Task` column); their coverage on the other half is
+/// printed last.
 #[derive(Debug, clap::Args)]
 pub struct LearnArgs {
     /// Data set (CSV or .arff); omit it when giving --train (and --test).
@@ -148,11 +152,13 @@ pub fn run(args: LearnArgs) -> anyhow::Result<()> {
         .group
         .clone()
         .unwrap_or_else(|| DEFAULT_GROUP.to_string());
-    // The group column is an id, never a model input: taken out of every file that has it.
-    let strip = |data: Dataset, path: &Path| -> anyhow::Result<(Dataset, Option<Vec<f64>>)> {
-        if data.feature_names().contains(&group_col) {
-            let (rest, g) = data.take_feature(&group_col, &path.display().to_string())?;
-            Ok((rest, Some(g)))
+    // The group column is an id, never a model input: taken out of every file that has it; so is
+    // the `Task` column of `appeal collect` (the task within the episode).
+    let strip = |data: Dataset, path: &Path| -> anyhow::Result<Stripped> {
+        let file = path.display().to_string();
+        let (data, groups) = if data.feature_names().contains(&group_col) {
+            let (rest, g) = data.take_feature(&group_col, &file)?;
+            (rest, Some(g))
         } else if args.group.is_some() {
             bail!(
                 "{}: --group names no column `{group_col}` (columns: {})",
@@ -160,41 +166,55 @@ pub fn run(args: LearnArgs) -> anyhow::Result<()> {
                 data.feature_names().join(", ")
             );
         } else {
-            Ok((data, None))
-        }
+            (data, None)
+        };
+        let (data, tasks) = take_tasks(data, groups.as_deref(), &file)?;
+        Ok((data, groups, tasks))
     };
-    // (training set, test set, its name, the row-split sets to compare with)
-    let (train, test, test_name, by_row) = match (&args.data, &args.train) {
+    // (training set, test set, its name, the row-split sets to compare with, and the test
+    // rows' groups and tasks for the interval calibration)
+    let (train, test, test_name, by_row, held) = match (&args.data, &args.train) {
         (Some(path), _) => {
-            let (data, groups) = strip(load(path, &opts)?, path)?;
+            let (data, groups, tasks) = strip(load(path, &opts)?, path)?;
             let name = path.display().to_string();
             match groups.filter(|_| !args.split_by_row) {
                 Some(g) => {
-                    let (train, test) = data.split_groups(&g, args.seed, args.test_frac)?;
+                    let (train_idx, test_idx) =
+                        data.split_group_indices(&g, args.seed, args.test_frac)?;
+                    let (train, test) = (data.subset(&train_idx), data.subset(&test_idx));
                     let frac = test.len() as f64 / data.len().max(1) as f64;
                     let rows = data.split(args.seed, 0.0, frac)?;
-                    (train, Some(test), name, Some((rows.train, rows.test)))
+                    let pick = |v: &[f64]| test_idx.iter().map(|&i| v[i]).collect::<Vec<f64>>();
+                    let held = (pick(&g), tasks.as_deref().map(pick));
+                    (
+                        train,
+                        Some(test),
+                        name,
+                        Some((rows.train, rows.test)),
+                        Some(held),
+                    )
                 }
                 None => {
                     let split = data.split(args.seed, 0.0, args.test_frac)?;
-                    (split.train, Some(split.test), name, None)
+                    (split.train, Some(split.test), name, None, None)
                 }
             }
         }
         (None, Some(train_path)) => {
             let train = strip(load(train_path, &opts)?, train_path)?.0;
-            let test = match &args.test {
+            let (test, held) = match &args.test {
                 Some(p) => {
                     let opts = ReadOptions {
                         target: Some(train.target_name().to_string()),
                         ..opts.clone()
                     };
-                    Some(load(p, &opts)?)
+                    let (t, g, k) = strip(load(p, &opts)?, p)?;
+                    (Some(t), g.map(|g| (g, k)))
                 }
-                None => None,
+                None => (None, None),
             };
             let name = args.test.as_ref().map(|p| p.display().to_string());
-            (train, test, name.unwrap_or_default(), None)
+            (train, test, name.unwrap_or_default(), None, held)
         }
         (None, None) => bail!("give a data file, or --train (and --test)"),
     };
@@ -227,8 +247,32 @@ pub fn run(args: LearnArgs) -> anyhow::Result<()> {
         .seed(args.seed)
         .check()?;
     let started = Instant::now();
-    let tree = params.fit(&train)?.with_target_unit(args.unit.clone());
+    let mut tree = params.fit(&train)?.with_target_unit(args.unit.clone());
     let fit_time = started.elapsed();
+    // Prediction intervals: calibrated on half of the held-out groups, checked on the other half
+    // (rows stand for themselves when there are no groups).
+    let calibration = match &test {
+        Some(t) if !t.is_empty() => {
+            let (groups, tasks) = held
+                .clone()
+                .unwrap_or_else(|| ((0..t.len()).map(|i| i as f64).collect(), None));
+            match appeal_learn::calibrate_held_out(
+                &tree,
+                t,
+                &groups,
+                tasks.as_deref(),
+                args.seed.wrapping_add(4),
+                &test_name,
+            ) {
+                Ok((intervals, check)) => {
+                    tree = tree.with_intervals(Some(intervals));
+                    Ok(check)
+                }
+                Err(e) => Err(format!("no prediction intervals: {e}")),
+            }
+        }
+        _ => Err("no prediction intervals: there is no test set to calibrate them on".into()),
+    };
 
     // Evaluate and save first, print last: a closed pipe (`| head`) must not lose the model.
     let test_metrics = match &test {
@@ -292,8 +336,53 @@ pub fn run(args: LearnArgs) -> anyhow::Result<()> {
             "test: whole `{group_col}` groups held out; by-row: a tree fitted on a split by row, tested on as many rows (optimistic: rows of one group are alike)"
         )?;
     }
+    match &calibration {
+        Ok(check) => {
+            let iv = tree.intervals().expect("calibrated");
+            writeln!(
+                out,
+                "\nprediction intervals (split conformal) calibrated on {}; their coverage on the other half of the held-out {}:",
+                iv.calibrated_on,
+                if held.is_some() { "groups" } else { "rows" }
+            )?;
+            out.push_str(&super::model::calibration_text(check, args.unit.as_deref()));
+        }
+        Err(why) => writeln!(out, "{why}")?,
+    }
     writeln!(out, "saved {}", args.output.display())?;
     write_stdout(&out)
+}
+
+/// A data set, its group labels and its task labels (when it has those columns).
+type Stripped = (Dataset, Option<Vec<f64>>, Option<Vec<f64>>);
+
+/// The column of `appeal collect` naming a row's task within its episode.
+pub(crate) const TASK_COLUMN: &str = "Task";
+
+/// Takes the `Task` column out of `data` when it has one; the labels it returns name each task
+/// once across the file (the pair of group and task).
+pub(crate) fn take_tasks(
+    data: Dataset,
+    groups: Option<&[f64]>,
+    file: &str,
+) -> anyhow::Result<(Dataset, Option<Vec<f64>>)> {
+    if !data.feature_names().iter().any(|f| f == TASK_COLUMN) {
+        return Ok((data, None));
+    }
+    let (rest, tasks) = data.take_feature(TASK_COLUMN, file)?;
+    let mut index = std::collections::HashMap::new();
+    let labels = tasks
+        .iter()
+        .enumerate()
+        .map(|(i, t)| {
+            let g = groups.map_or(0.0, |g| g[i]);
+            let next = index.len();
+            *index
+                .entry(((g + 0.0).to_bits(), (t + 0.0).to_bits()))
+                .or_insert(next) as f64
+        })
+        .collect();
+    Ok((rest, Some(labels)))
 }
 
 /// Writes to standard output; a reader that went away (a closed pipe) is not an error.

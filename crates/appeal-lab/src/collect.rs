@@ -195,13 +195,32 @@ pub fn collect_with<E: From<MissionError> + Send>(
 /// The CSV column of the episode id (not a model input: `appeal learn` splits by it).
 pub const EPISODE_COLUMN: &str = "Episode";
 
+/// The CSV column of the navigation task within its episode (not a model input either: the
+/// task-level intervals are calibrated and checked on the sums over a task's ApproachPoints).
+pub const TASK_COLUMN: &str = "Task";
+
+/// One label per example naming its task, distinct across episodes: the index of the
+/// (episode, task) pair in order of first appearance (what [`appeal_learn::task_totals`] sums
+/// by). A task's examples are its successful ApproachPoints only (failed ones are not data).
+pub fn task_labels(examples: &[ApproachRecord], episodes_of: &[u64]) -> Vec<f64> {
+    let mut index = std::collections::HashMap::new();
+    examples
+        .iter()
+        .zip(episodes_of)
+        .map(|(a, &e)| {
+            let next = index.len();
+            *index.entry((e, a.task)).or_insert(next) as f64
+        })
+        .collect()
+}
+
 /// The examples as a learning data set: the path features and the expansion, predicting the
-/// measured duration (the episode ids are not features; see [`EPISODE_COLUMN`]).
+/// measured duration (the episode and task ids are not features; see [`EPISODE_COLUMN`]).
 pub fn dataset(
     examples: &[ApproachRecord],
 ) -> Result<appeal_learn::Dataset, appeal_learn::LearnError> {
     let header = csv_header();
-    let (target, names) = header[1..].split_last().expect("non-empty header");
+    let (target, names) = header[2..].split_last().expect("non-empty header");
     let rows: Vec<Vec<f64>> = examples
         .iter()
         .map(|a| {
@@ -219,10 +238,10 @@ pub fn dataset(
     )
 }
 
-/// The CSV columns of a data set: the episode, the features, the expansion, the measured
-/// duration (last, where `appeal learn` looks for the target).
+/// The CSV columns of a data set: the episode, the task in it, the features, the expansion, the
+/// measured duration (last, where `appeal learn` looks for the target).
 pub fn csv_header() -> Vec<&'static str> {
-    let mut h: Vec<&str> = vec![EPISODE_COLUMN];
+    let mut h: Vec<&str> = vec![EPISODE_COLUMN, TASK_COLUMN];
     h.extend(FEATURE_NAMES);
     h.push("Expansion");
     h.push("Duration");
@@ -249,7 +268,7 @@ pub fn write_csv(
     let mut w = csv::Writer::from_writer(out);
     w.write_record(csv_header())?;
     for (a, e) in examples.iter().zip(episodes_of) {
-        let mut row: Vec<String> = vec![e.to_string()];
+        let mut row: Vec<String> = vec![e.to_string(), a.task.to_string()];
         row.extend(a.features.as_slice().iter().map(|v| format!("{v}")));
         row.push(format!("{}", a.expansion));
         row.push(format!("{}", a.duration));

@@ -17,6 +17,7 @@
 //!   and the table of pairwise significance probabilities (the paper's Table 1).
 
 pub mod atomic;
+pub mod calibration;
 pub mod collect;
 pub mod collect_store;
 pub mod errands;

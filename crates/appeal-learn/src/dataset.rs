@@ -267,6 +267,18 @@ impl Dataset {
         seed: u64,
         test_frac: f64,
     ) -> Result<(Dataset, Dataset), LearnError> {
+        let (train, test) = self.split_group_indices(groups, seed, test_frac)?;
+        Ok((self.subset(&train), self.subset(&test)))
+    }
+
+    /// The row indices (train, test) of [`Dataset::split_groups`], for callers that keep other
+    /// per-row data (task ids) beside the data set.
+    pub fn split_group_indices(
+        &self,
+        groups: &[f64],
+        seed: u64,
+        test_frac: f64,
+    ) -> Result<(Vec<usize>, Vec<usize>), LearnError> {
         if !(0.0..1.0).contains(&test_frac) {
             return Err(LearnError::InvalidParam {
                 name: "test_frac",
@@ -313,7 +325,7 @@ impl Dataset {
         }
         let (test, train): (Vec<usize>, Vec<usize>) =
             (0..self.len()).partition(|&i| in_test.contains(&key(groups[i])));
-        Ok((self.subset(&train), self.subset(&test)))
+        Ok((train, test))
     }
 
     /// The column-major copy the learner sweeps: `columns[j][i]` is row `i`'s feature `j`.

@@ -107,6 +107,7 @@ impl ModelTreeValidParams {
                 prune_before,
                 leaves_grown,
             },
+            intervals: None,
         };
         fill_leaf_stats(&mut tree, data, p.get_extrapolation());
         tree.summary.grow = Metrics::compute(

@@ -11,6 +11,8 @@
 //!   multivariate least-squares leaves with M5 term elimination, a depth limit (7), M5 or
 //!   reduced-error post-pruning, M5 smoothing (default on) folded into the leaves.
 //! - [`RuleSet`]: the tree as `IF … THEN …` rules, printed and parsed back exactly.
+//! - Prediction intervals: split conformal on held-out episodes, per example and per task
+//!   ([`ModelTree::calibrate`], [`calibrate_held_out`]; see the `interval` module).
 //! - Model files: versioned JSON ([`ModelTree::save`], [`ModelTree::load`]).
 //!
 //! ```
@@ -36,6 +38,7 @@ mod dataset;
 mod error;
 mod fit;
 mod grow;
+mod interval;
 mod linear;
 mod metrics;
 mod model_file;
@@ -49,6 +52,10 @@ mod tree;
 
 pub use dataset::{Dataset, Split};
 pub use error::LearnError;
+pub use interval::{
+    Calibration, Conformal, CoverageReport, Intervals, LEVELS, LevelCoverage, NOMINAL, Spread,
+    calibrate_held_out, coverage, task_totals,
+};
 pub use linear::{LinearModel, Term};
 pub use metrics::Metrics;
 pub use model_file::{MODEL_FORMAT, MODEL_VERSION};

@@ -8,7 +8,8 @@
 //! bit what the saved one did. Loading checks, in order: JSON syntax (a truncated file fails
 //! here), the format name, the version, the structure (unknown fields are errors), and that
 //! the nodes form one tree over the listed features (every child after its parent, every node
-//! reached once, feature indices in range). Only then is it a `ModelTree`, so `predict` on a
+//! reached once, feature indices in range) and, when the file has `intervals`, that their levels
+//! increase in (0, 1) with one finite lower ≤ upper quantile pair each. Only then is it a `ModelTree`, so `predict` on a
 //! loaded model can neither loop nor index out of bounds.
 
 use std::path::Path;
@@ -16,6 +17,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::error::LearnError;
+use crate::interval::Intervals;
 use crate::params::ModelTreeParams;
 use crate::tree::{FitSummary, ModelTree, Node};
 
@@ -35,6 +37,9 @@ struct FileV1 {
     params: ModelTreeParams,
     summary: FitSummary,
     nodes: Vec<Node>,
+    /// Split-conformal intervals (absent in files written before them: no intervals claimed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    intervals: Option<Intervals>,
 }
 
 impl ModelTree {
@@ -49,6 +54,7 @@ impl ModelTree {
             params: self.params.clone(),
             summary: self.summary.clone(),
             nodes: self.nodes.clone(),
+            intervals: self.intervals.clone(),
         };
         let mut s = serde_json::to_string_pretty(&file).expect("a model tree serialises");
         s.push('\n');
@@ -104,6 +110,9 @@ impl ModelTree {
         }
         let f: FileV1 = serde_json::from_value(value).map_err(|e| bad(e.to_string()))?;
         validate(&f.nodes, f.features.len()).map_err(bad)?;
+        if let Some(iv) = &f.intervals {
+            iv.validate().map_err(bad)?;
+        }
         let mut seen = std::collections::HashSet::new();
         for name in f.features.iter().chain(std::iter::once(&f.target)) {
             if name.is_empty() || !seen.insert(name.as_str()) {
@@ -119,6 +128,7 @@ impl ModelTree {
             params: f.params,
             nodes: f.nodes,
             summary: f.summary,
+            intervals: f.intervals,
         })
     }
 

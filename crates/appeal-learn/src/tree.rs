@@ -68,6 +68,8 @@ pub struct ModelTree {
     pub(crate) params: ModelTreeParams,
     pub(crate) nodes: Vec<Node>,
     pub(crate) summary: FitSummary,
+    /// Split-conformal prediction intervals, when calibrated (see [`crate::interval`]).
+    pub(crate) intervals: Option<crate::interval::Intervals>,
 }
 
 impl ModelTree {

@@ -37,6 +37,46 @@ fn save_load_predicts_bit_for_bit() {
     assert_eq!(ModelTree::from_json(&rd.to_json(), "x").unwrap(), rd);
 }
 
+/// Intervals survive a round trip exactly; a file without them loads and claims none; bad
+/// interval data is refused naming the field.
+#[test]
+fn intervals_round_trip_and_bad_ones_are_refused() {
+    let (tree, _) = model();
+    assert!(tree.intervals().is_none());
+    let calib = common::nav_like(600, 9);
+    assert_eq!(tree.predict_interval(calib.row(0), 0.8), None);
+    let tasks: Vec<f64> = (0..calib.len()).map(|i| (i / 6) as f64).collect();
+    let iv = tree.calibrate(&calib, Some(&tasks), "calib.csv").unwrap();
+    assert!(iv.task.is_some() && iv.step.levels.contains(&0.8));
+    let with = tree.clone().with_intervals(Some(iv));
+    let json = with.to_json();
+    assert!(json.contains("\"intervals\"") && !tree.to_json().contains("\"intervals\""));
+    let back = ModelTree::from_json(&json, "m.json").unwrap();
+    assert_eq!(back, with);
+    let x = calib.row(3);
+    assert_eq!(back.predict_interval(x, 0.8), with.predict_interval(x, 0.8));
+    assert!(back.predict_interval(x, 0.8).is_some());
+    assert_eq!(
+        ModelTree::from_json(&tree.to_json(), "old.json").unwrap(),
+        tree
+    );
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let mut bad = v.clone();
+    bad["intervals"]["step"]["levels"][0] = serde_json::json!(1.5);
+    let e = err(&bad.to_string());
+    assert!(e.contains("m.json") && e.contains("intervals.step.levels[0]"), "{e}");
+    let mut bad = v.clone();
+    bad["intervals"]["task"]["upper"][1] = serde_json::json!(-1e9);
+    let e = err(&bad.to_string());
+    assert!(e.contains("intervals.task.lower[1]"), "{e}");
+    let mut bad = v.clone();
+    bad["intervals"]["step"]["lower"] = serde_json::json!([]);
+    assert!(err(&bad.to_string()).contains("one of each per level"));
+    let mut bad = v;
+    bad["intervals"]["step"]["spread"] = serde_json::json!("sqrt-prediction");
+    assert!(err(&bad.to_string()).contains("intervals.step.spread"));
+}
+
 fn err(text: &str) -> String {
     ModelTree::from_json(text, "m.json")
         .unwrap_err()

@@ -125,3 +125,86 @@ pub fn bar_chart_with_errors(
     }
     Ok(img)
 }
+
+/// A reliability plot of prediction intervals: for each series (e.g. "per ApproachPoint",
+/// "per task"), the empirical coverage against the nominal level, both in [0, 1], with the
+/// diagonal a perfectly calibrated model would lie on. Points `(nominal, empirical)`.
+pub fn reliability_chart(
+    title: &str,
+    series: &[(String, Vec<(f64, f64)>)],
+    size: (u32, u32),
+) -> Result<RgbImage, VizError> {
+    let bad = |reason: String| VizError::BadChart {
+        chart: title.to_string(),
+        reason,
+    };
+    if series.iter().all(|(_, p)| p.is_empty()) {
+        return Err(bad("there are no calibrated levels to draw".into()));
+    }
+    if let Some((name, _)) = series.iter().find(|(_, p)| {
+        p.iter()
+            .any(|&(x, y)| !((0.0..=1.0).contains(&x) && (0.0..=1.0).contains(&y)))
+    }) {
+        return Err(bad(format!(
+            "series {name:?} has a coverage outside [0, 1]"
+        )));
+    }
+    let (w, h) = (size.0.clamp(200, 8000), size.1.clamp(150, 8000));
+    font::ensure_registered();
+    let mut img = RgbImage::from_pixel(w, h, image::Rgb([255, 255, 255]));
+    {
+        let text = (h / 28).clamp(12, 40);
+        let root = BitMapBackend::with_buffer(&mut img, (w, h)).into_drawing_area();
+        let err = |e: DrawingAreaErrorKind<_>| VizError::draw("a reliability plot", e);
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, (font::FAMILY, text as f64 * 1.3))
+            .margin(text)
+            .x_label_area_size(text * 3)
+            .y_label_area_size(text * 4)
+            .build_cartesian_2d(0.4f64..1.0, 0.0f64..1.0)
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc("nominal coverage of the interval")
+            .y_desc("empirical coverage (held out)")
+            .label_style((font::FAMILY, text as f64))
+            .axis_desc_style((font::FAMILY, text as f64))
+            .draw()
+            .map_err(err)?;
+        chart
+            .draw_series(LineSeries::new(
+                [(0.4, 0.4), (1.0, 1.0)],
+                RGBColor(150, 150, 150).stroke_width(1),
+            ))
+            .map_err(err)?
+            .label("perfect calibration")
+            .legend(|(x, y)| {
+                PathElement::new([(x, y), (x + 20, y)], RGBColor(150, 150, 150))
+            });
+        for (i, (name, points)) in series.iter().enumerate() {
+            let c = palette::SERIES[i % palette::SERIES.len()].plotters();
+            chart
+                .draw_series(LineSeries::new(points.iter().copied(), c.stroke_width(2)))
+                .map_err(err)?
+                .label(name.as_str())
+                .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], c.stroke_width(2)));
+            chart
+                .draw_series(
+                    points
+                        .iter()
+                        .map(|&p| Circle::new(p, (text / 3).max(3), c.filled())),
+                )
+                .map_err(err)?;
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerRight)
+            .background_style(WHITE.mix(0.9))
+            .border_style(BLACK)
+            .label_font((font::FAMILY, text as f64))
+            .draw()
+            .map_err(err)?;
+        root.present().map_err(err)?;
+    }
+    Ok(img)
+}

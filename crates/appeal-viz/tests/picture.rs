@@ -4,6 +4,7 @@ use appeal_core::{Pose2, Vec2};
 use appeal_map::{Cell, Occupancy, OccupancyGrid, Segmentation, SegmentationConfig};
 use appeal_viz::{
     Bar, Colour, Corner, LegendEntry, MapPicture, Scale, Stroke, VizError, bar_chart_with_errors,
+    reliability_chart,
     occupancy_layer,
 };
 
@@ -177,6 +178,23 @@ fn empty_map_and_mismatched_layer_are_errors() {
         MapPicture::new(&layer, g.geometry(), &Scale::default()),
         Err(VizError::LayerSize { .. })
     ));
+}
+
+#[test]
+fn reliability_chart_draws_series_and_refuses_bad_coverage() {
+    let s = vec![
+        ("per ApproachPoint".to_string(), vec![(0.5, 0.52), (0.8, 0.79), (0.95, 0.94)]),
+        ("per task".to_string(), vec![(0.5, 0.4), (0.8, 0.7)]),
+    ];
+    let img = reliability_chart("calibration", &s, (700, 600)).unwrap();
+    assert_eq!(img.dimensions(), (700, 600));
+    for c in &appeal_viz::palette::SERIES[..2] {
+        let c = c.rgb();
+        assert!(img.pixels().filter(|p| **p == c).count() > 100);
+    }
+    assert!(reliability_chart("x", &[("a".into(), vec![])], (700, 600)).is_err());
+    let e = reliability_chart("x", &[("a".into(), vec![(0.8, 1.2)])], (700, 600)).unwrap_err();
+    assert!(e.to_string().contains("outside [0, 1]"), "{e}");
 }
 
 #[test]

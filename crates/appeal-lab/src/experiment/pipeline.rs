@@ -3,7 +3,8 @@
 //! Seeds. Everything derives from the experiment's `seed` through separate streams:
 //! data collection uses stream 1, the learning splits stream 2, evaluation run `r` stream
 //! `1000 + r`, the statistics stream 3. Collection episodes derive their own seeds from the
-//! collection seed, so no evaluation run ever replays a training episode. All methods drive run
+//! collection seed, so no evaluation run ever replays a training episode. The halves of the held-out
+//! episodes that calibrate and check the prediction intervals come from stream 4. All methods drive run
 //! `r` with the same simulator seed (common random numbers), which is what makes the comparison
 //! paired. The evaluation jobs run in parallel; their results are put back in (method, run)
 //! order, so the report is the same byte for byte whatever the number of threads.
@@ -18,7 +19,7 @@
 use super::checkpoint::{CheckpointError, NoStore, Shard, UnitStore};
 use super::config::ExperimentConfig;
 use super::record::RunRecord;
-use crate::collect::{CollectOptions, collect_with, dataset, derive_seed};
+use crate::collect::{CollectOptions, collect_with, dataset, derive_seed, task_labels};
 use crate::mission::{MissionError, MissionOptions, run_mission};
 use crate::scenario::{Scenario, ScenarioError};
 use crate::stats::{
@@ -28,7 +29,7 @@ use crate::stats::{
 use appeal_agent::{
     AgentConfig, ApproachRecord, CostModel, LearnedModel, PolicySpec, ProjectionMode,
 };
-use appeal_learn::{LearnError, Metrics, ModelTree};
+use appeal_learn::{Calibration, LearnError, Metrics, ModelTree};
 use appeal_sim::{SimConfig, WorldFile};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
@@ -119,6 +120,9 @@ pub struct LearnedCost {
     /// optimistic, since rows of one episode are then on both sides (for comparison only).
     pub test_rows: Option<Metrics>,
     pub train: Option<Metrics>,
+    /// Coverage of the model's intervals on the half of the held-out episodes they were not
+    /// calibrated on (none when the model was given).
+    pub calibration: Option<Calibration>,
 }
 
 /// One evaluation run of one method.
@@ -317,6 +321,7 @@ pub fn run_experiment_in(
                 test: None,
                 test_rows: None,
                 train: None,
+                calibration: None,
             },
         ),
         None => {
@@ -424,7 +429,10 @@ pub fn run_experiment_in(
 
 /// Learns the cost model from the examples, holding out whole episodes (`episodes_of`, one per
 /// example) as the test set; a second tree fitted on a split by row gives the optimistic
-/// figure that split would report, for comparison.
+/// figure that split would report, for comparison. The held-out episodes also calibrate the
+/// model's prediction intervals: half of them (by episode) give the split-conformal quantiles,
+/// per ApproachPoint and per task, the other half checks their coverage. The tree's point
+/// predictions are the same with or without them.
 pub fn learn(
     config: &ExperimentConfig,
     examples: &[ApproachRecord],
@@ -433,19 +441,32 @@ pub fn learn(
     let data = dataset(examples)?;
     let split_seed = derive_seed(config.seed, 2);
     let groups: Vec<f64> = episodes_of.iter().map(|&e| e as f64).collect();
-    let (train_set, test_set) =
-        data.split_groups(&groups, split_seed, config.learn.test_fraction)?;
+    let (train_idx, test_idx) =
+        data.split_group_indices(&groups, split_seed, config.learn.test_fraction)?;
+    let (train_set, test_set) = (data.subset(&train_idx), data.subset(&test_idx));
     let params = config.model_params().seed(split_seed);
-    let tree = params.fit(&train_set)?.with_target_unit(Some("s".into()));
+    let mut tree = params.fit(&train_set)?.with_target_unit(Some("s".into()));
     let train = tree.evaluate(&train_set, "training examples")?;
-    let (test, test_rows) = if test_set.is_empty() {
-        (None, None)
+    let (test, test_rows, calibration) = if test_set.is_empty() {
+        (None, None, None)
     } else {
         let rows = data.split(split_seed, 0.0, test_set.len() as f64 / data.len() as f64)?;
         let by_row = params.fit(&rows.train)?;
+        let tasks = task_labels(examples, episodes_of);
+        let pick = |v: &[f64]| test_idx.iter().map(|&i| v[i]).collect::<Vec<f64>>();
+        let (intervals, calibration) = appeal_learn::calibrate_held_out(
+            &tree,
+            &test_set,
+            &pick(&groups),
+            Some(&pick(&tasks)),
+            derive_seed(config.seed, 4),
+            "held-out episodes",
+        )?;
+        tree = tree.with_intervals(Some(intervals));
         (
             Some(tree.evaluate(&test_set, "held-out episodes")?),
             Some(by_row.evaluate(&rows.test, "held-out rows")?),
+            Some(calibration),
         )
     };
     Ok(LearnedCost {
@@ -454,6 +475,7 @@ pub fn learn(
         test,
         test_rows,
         train: Some(train),
+        calibration,
     })
 }
 

@@ -22,6 +22,11 @@ pub struct RunRecord {
     pub changed_decision: Option<Decision>,
     /// The first decision that projected at all.
     pub first_projection: Option<Decision>,
+    /// Per task (tour order), the projection's predicted time to the goal at the task's first
+    /// decision, s: the task's ETA. None for a method that does not project; empty in
+    /// checkpoints written before ETAs were kept.
+    #[serde(default)]
+    pub etas: Vec<Option<f64>>,
 }
 
 impl RunRecord {
@@ -50,6 +55,21 @@ impl RunRecord {
                 .find(|x| x.attempt == 0 && x.chosen.index != default_index)
                 .map(Decision::from),
             first_projection: result.expansions.iter().find(projected).map(Decision::from),
+            etas: result
+                .reports
+                .iter()
+                .map(|t| {
+                    result
+                        .expansions
+                        .iter()
+                        .find(|x| {
+                            let now = x.now.as_secs_f64();
+                            x.attempt == 0 && now >= t.started && now <= t.ended
+                        })
+                        .and_then(|x| x.choice.as_ref()?.projection.as_ref())
+                        .map(|p| p.predicted_total)
+                })
+                .collect(),
         }
     }
 

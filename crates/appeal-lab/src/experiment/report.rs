@@ -11,6 +11,9 @@
 //! [pipeline](super::pipeline) docs); `pvalues.csv` is then not written.
 
 use super::pipeline::{EvalRun, ExperimentResult, reasons_text};
+use crate::calibration::{
+    Series, TaskEta, eta_coverage, levels_of, reliability_png, table_header, table_rows,
+};
 use crate::collect::write_csv;
 use crate::pictures::{draw_decision, draw_goals};
 use appeal_viz::{
@@ -36,7 +39,7 @@ pub enum ReportError {
 }
 
 /// The files an experiment writes into its output directory.
-pub const OUTPUT_FILES: [&str; 13] = [
+pub const OUTPUT_FILES: [&str; 14] = [
     "report.md",
     "report.html",
     "times.csv",
@@ -50,6 +53,7 @@ pub const OUTPUT_FILES: [&str; 13] = [
     "trajectories.png",
     "segmentation.png",
     "projection.png",
+    "reliability.png",
 ];
 
 /// Refuses to overwrite an earlier experiment's files unless `force`.
@@ -166,6 +170,7 @@ fn summary_json(result: &ExperimentResult) -> String {
                 "failures_by_reason": s.failures_by_reason,
                 "recoveries": s.recoveries,
                 "approach_points": s.approaches,
+                "task_etas": etas_of(result, s.method),
             })
         })
         .collect();
@@ -180,6 +185,7 @@ fn summary_json(result: &ExperimentResult) -> String {
             "test_rows": result.model.test_rows.as_ref().map(|m| serde_json::json!({"n": m.n, "rmse": m.rmse, "mae": m.mae, "r2": m.r2})),
         },
         "methods": methods,
+        "calibration": calibration_json(result),
         "comparison": {
             "tasks_per_method": result.comparison.tasks,
             "compared_tasks": result.comparison.compared.len(),
@@ -191,6 +197,67 @@ fn summary_json(result: &ExperimentResult) -> String {
         "method_names": result.summaries.iter().map(|s| s.method.to_string()).collect::<Vec<_>>(),
     });
     serde_json::to_string_pretty(&value).unwrap_or_default()
+}
+
+/// Every task's ETA of a projecting method, with its interval (empty for one that does not
+/// project).
+fn etas_of(result: &ExperimentResult, method: appeal_agent::PolicySpec) -> Vec<TaskEta> {
+    let tree = &result.model.tree;
+    result
+        .runs
+        .iter()
+        .filter(|r| r.method == method)
+        .flat_map(|r| {
+            r.result
+                .reports
+                .iter()
+                .enumerate()
+                .filter_map(move |(k, t)| {
+                    let eta = (*r.result.etas.get(k)?)?;
+                    Some(TaskEta {
+                        run: r.run,
+                        task: k,
+                        name: t.name.clone(),
+                        eta,
+                        interval: tree.task_interval(eta, appeal_learn::NOMINAL),
+                        seconds: t.seconds,
+                        done: t.outcome.is_done(),
+                    })
+                })
+        })
+        .collect()
+}
+
+/// The calibration series of the report: held-out ApproachPoints and tasks, then the ETA of
+/// each projecting method's evaluation tasks.
+fn calibration_series(result: &ExperimentResult) -> Vec<(String, appeal_learn::CoverageReport)> {
+    let mut out = Vec::new();
+    if let Some(c) = &result.model.calibration {
+        out.push(("held-out ApproachPoints".to_string(), c.step.clone()));
+        if let Some(t) = &c.task {
+            out.push(("held-out tasks (sum of steps)".to_string(), t.clone()));
+        }
+    }
+    for s in &result.summaries {
+        let etas = etas_of(result, s.method);
+        if let Some(r) = eta_coverage(&result.model.tree, &etas).filter(|r| r.n > 0) {
+            out.push((format!("{} task ETA (evaluation runs)", s.method), r));
+        }
+    }
+    out
+}
+
+fn calibration_json(result: &ExperimentResult) -> serde_json::Value {
+    let series: Vec<serde_json::Value> = calibration_series(result)
+        .into_iter()
+        .map(|(name, r)| serde_json::json!({"series": name, "n": r.n, "levels": r.levels}))
+        .collect();
+    serde_json::json!({
+        "method": "split conformal, normalized (appeal-learn interval module)",
+        "nominal": appeal_learn::NOMINAL,
+        "calibrated_on": result.model.tree.intervals().map(|i| i.calibrated_on.clone()),
+        "series": series,
+    })
 }
 
 fn method_colour(i: usize) -> Colour {
@@ -295,6 +362,32 @@ fn pictures(result: &ExperimentResult, dir: &Path) -> Result<(), ReportError> {
         pp.title("No projecting method in this experiment")?;
     }
     write(&dir.join("projection.png"), pp.png_bytes()?)?;
+
+    // The reliability plot of the predicted times' intervals.
+    let owned = calibration_series(result);
+    let series: Vec<Series> = owned
+        .iter()
+        .map(|(name, report)| Series {
+            name: name.clone(),
+            report,
+        })
+        .collect();
+    let reliability = dir.join("reliability.png");
+    if series.iter().any(|s| s.report.n > 0) {
+        write(
+            &reliability,
+            reliability_png(
+                &format!("{}: coverage of the predicted-time intervals", result.config.name),
+                &series,
+            )?,
+        )?;
+    } else if reliability.exists() {
+        // An old plot must not pass for this run's.
+        std::fs::remove_file(&reliability).map_err(|source| ReportError::Write {
+            path: reliability.clone(),
+            source,
+        })?;
+    }
     Ok(())
 }
 
@@ -482,6 +575,7 @@ fn blocks(result: &ExperimentResult) -> Vec<Block> {
     acc.push('.');
     b.push(Block::Para(acc));
     b.push(Block::Pre(m.tree.rules().to_text_rounded(4)));
+    uncertainty(result, &mut b);
 
     b.push(Block::Heading(2, "Pictures".into()));
     b.push(Block::Image {
@@ -513,6 +607,57 @@ fn blocks(result: &ExperimentResult) -> Vec<Block> {
         }
     )));
     b
+}
+
+/// The calibration table of the predicted times' intervals, and the reliability plot.
+fn uncertainty(result: &ExperimentResult, b: &mut Vec<Block>) {
+    b.push(Block::Heading(2, "Predicted times and their uncertainty".into()));
+    let Some(iv) = result.model.tree.intervals() else {
+        b.push(Block::Para(
+            "The model has no calibrated intervals (a model file from before them): no interval \
+             is claimed."
+                .into(),
+        ));
+        return;
+    };
+    b.push(Block::Para(format!(
+        "Every predicted duration comes with an interval: split conformal prediction, the \
+         residuals of the model on held-out episodes it was not fitted on, divided by a spread \
+         (per ApproachPoint the training RMSE of its leaf; per task the square root of the \
+         predicted total) and their quantiles taken at each level. Calibrated on {}. The table \
+         shows how often the intervals held the truth on data not used to calibrate them: \
+         the other half of the held-out episodes, per ApproachPoint and per task (the sum of its \
+         ApproachPoints), and the ETA a projecting method predicted when a task started against \
+         the time the completed task took. A calibrated {:.0} % interval covers about {:.0} %.",
+        iv.calibrated_on,
+        100.0 * appeal_learn::NOMINAL,
+        100.0 * appeal_learn::NOMINAL
+    )));
+    let owned = calibration_series(result);
+    let series: Vec<Series> = owned
+        .iter()
+        .map(|(name, report)| Series {
+            name: name.clone(),
+            report,
+        })
+        .collect();
+    if series.is_empty() {
+        b.push(Block::Para(
+            "Nothing to check them on: no held-out episodes and no projecting method.".into(),
+        ));
+        return;
+    }
+    let levels = levels_of(&series);
+    b.push(Block::Table(
+        table_header(&levels, "s"),
+        table_rows(&series, &levels),
+    ));
+    b.push(Block::Image {
+        file: "reliability.png",
+        caption: "Reliability: empirical against nominal coverage of the intervals; a \
+                  calibrated model lies on the diagonal."
+            .into(),
+    });
 }
 
 /// The failed tasks per method, by reason; nothing when every task was completed. It comes first
