@@ -27,6 +27,13 @@ pub trait CostModel: Send + Sync {
     /// the expansion `expansion` m ahead. Not yet floored.
     fn raw_predict(&self, features: &Features, expansion: f64) -> f64;
 
+    /// The interval at `level` (e.g. 0.8) of a task whose projected ApproachPoints add up to
+    /// `total` seconds: calibrated on whole held-out tasks (see `appeal_learn::Intervals`).
+    /// None when the model has no calibrated intervals, which is then said, not guessed.
+    fn task_interval(&self, _total: f64, _level: f64) -> Option<[f64; 2]> {
+        None
+    }
+
     /// Predicted duration in seconds, at least the time to drive the path at top speed.
     fn predict(&self, features: &Features, expansion: f64, v_max: f64) -> f64 {
         let floor = features.path_length() / v_max;
@@ -125,6 +132,13 @@ impl CostModel for LearnedModel {
             };
         }
         self.tree.predict(&x[..n])
+    }
+
+    fn task_interval(&self, total: f64, level: f64) -> Option<[f64; 2]> {
+        // A duration is never negative, whatever the residual quantiles say.
+        self.tree
+            .task_interval(total, level)
+            .map(|[lo, hi]| [lo.max(0.0), hi.max(0.0)])
     }
 }
 

@@ -177,6 +177,24 @@ impl Executive {
         self.queue.iter()
     }
 
+    /// Puts the waiting tasks in the order of `ids` (every queued task's id once); false, and
+    /// nothing changed, when `ids` is not such a permutation. The running task is not touched.
+    pub fn reorder(&mut self, ids: &[u64]) -> bool {
+        let mut sorted: Vec<u64> = ids.to_vec();
+        sorted.sort_unstable();
+        let mut have: Vec<u64> = self.queue.iter().map(|t| t.id).collect();
+        have.sort_unstable();
+        if sorted != have {
+            return false;
+        }
+        let mut old: Vec<NavigationTask> = self.queue.drain(..).collect();
+        for id in ids {
+            let k = old.iter().position(|t| t.id == *id).expect("a queued id");
+            self.queue.push_back(old.swap_remove(k));
+        }
+        true
+    }
+
     /// The policy choosing expansions.
     pub fn expansion_policy(&self) -> &dyn ExpansionPolicy {
         &*self.expansion

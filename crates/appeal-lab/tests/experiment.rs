@@ -67,6 +67,11 @@ fn same_seed_same_report_whatever_the_threads() {
     run_in(1, a.path());
     run_in(2, b.path());
     for f in OUTPUT_FILES {
+        // No reliability plot when the held-out episodes were too few to calibrate intervals on.
+        if f == "reliability.png" && !a.path().join(f).exists() {
+            assert!(!b.path().join(f).exists());
+            continue;
+        }
         let x = std::fs::read(a.path().join(f)).unwrap();
         let y = std::fs::read(b.path().join(f)).unwrap();
         assert!(!x.is_empty(), "{f} is empty");

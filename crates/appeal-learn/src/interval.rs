@@ -87,8 +87,9 @@ impl Conformal {
         let (mut levels, mut lower, mut upper) = (Vec::new(), Vec::new(), Vec::new());
         for level in LEVELS {
             let a = (1.0 - level) / 2.0;
-            let lo = ((n + 1) as f64 * a).floor() as usize;
-            let hi = ((n + 1) as f64 * (1.0 - a)).ceil() as usize;
+            // The guard keeps 20 · 0.1 from flooring to 1 (0.1 is not exact in binary).
+            let lo = ((n + 1) as f64 * a + 1e-9).floor() as usize;
+            let hi = ((n + 1) as f64 * (1.0 - a) - 1e-9).ceil() as usize;
             if lo >= 1 && hi <= n {
                 levels.push(level);
                 lower.push(s[lo - 1]);
@@ -436,8 +437,9 @@ mod tests {
         assert!(Conformal::fit(&[], Spread::LeafRmse).levels.is_empty());
     }
 
-    /// y = 2x + noise whose spread grows with x, skewed: the 80 % interval of a tree calibrated
-    /// on held-out data covers 75–85 % of a large fresh set, per step and per task.
+    /// Two regimes (x < 5: y = 2x with little noise; beyond: y = 20 + x/2 with much more), the
+    /// noise skewed: the 80 % interval of a tree calibrated on held-out data covers 75–85 % of a
+    /// large fresh set, per step and per task.
     #[test]
     fn eighty_percent_intervals_cover_eighty_percent_of_fresh_data() {
         let make = |seed: u64, n: usize| {
@@ -446,8 +448,12 @@ mod tests {
             let y: Vec<f64> = rows
                 .iter()
                 .map(|r| {
-                    let e: f64 = rng.random::<f64>();
-                    2.0 * r[0] + (0.2 + 0.3 * r[0]) * (-e.ln() - 1.0)
+                    let e: f64 = -rng.random::<f64>().ln() - 1.0;
+                    if r[0] < 5.0 {
+                        2.0 * r[0] + 0.3 * e
+                    } else {
+                        20.0 + 0.5 * r[0] + 3.0 * e
+                    }
                 })
                 .collect();
             Dataset::new(vec!["x".into()], "y", rows, y).unwrap()

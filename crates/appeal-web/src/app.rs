@@ -110,6 +110,7 @@ pub(crate) fn build(options: ServeOptions) -> Result<Arc<AppState>, SetupError> 
         paused,
         publish_period: Duration::from_secs_f64(1.0 / publish_hz),
         max_queue: limits.max_queue,
+        model: model.clone(),
     };
     let sim_loop = SimLoop::new(robot, exec, config, publisher)?;
     let (requests, inbox) = mpsc::channel();
@@ -160,6 +161,58 @@ impl AppState {
         answer
             .await
             .map_err(|_| ApiError::Unavailable("the simulation thread has stopped".into()))?
+    }
+
+    /// The queued tasks in the order of least projected time (`appeal_agent::errands`: exact
+    /// Held–Karp up to its limit, 2-opt beyond), each with its projected duration from the task
+    /// before it and that duration's interval. Computed on a blocking thread from a snapshot of
+    /// the queue; the simulation thread refuses the order if the queue changed meanwhile.
+    pub async fn reorder_by_projection(self: &Arc<Self>) -> Result<Action, ApiError> {
+        let Some(model) = self.model.clone() else {
+            return Err(ApiError::BadPolicy(
+                "reordering by projected time needs a learned cost model: start the server with \
+                 --model model.json (made by `appeal learn`)"
+                    .into(),
+            ));
+        };
+        let (reply, answer) = oneshot::channel();
+        self.requests
+            .send(Request::Queue { reply })
+            .map_err(|_| ApiError::Unavailable("the simulation thread has stopped".into()))?;
+        let (from, queued) = answer
+            .await
+            .map_err(|_| ApiError::Unavailable("the simulation thread has stopped".into()))?;
+        let app = Arc::clone(self);
+        tokio::task::spawn_blocking(move || {
+            use appeal_agent::errands::{best_route, cost_matrix, projected_seconds};
+            let stops: Vec<Vec2> = std::iter::once(from)
+                .chain(queued.iter().map(|q| q.1))
+                .collect();
+            let config = appeal_agent::ProjectionConfig {
+                horizon: None,
+                ..app.world.config().projection
+            };
+            let cost = cost_matrix(stops.len(), |i, j| {
+                projected_seconds(&app.world, &*model, config, stops[i], stops[j])
+            })
+            .map_err(|e| ApiError::BadGoal(format!("cannot project the queue: {e}")))?;
+            let route = best_route(stops.len(), |i, j| cost[i][j], false);
+            let order = route
+                .order
+                .windows(2)
+                .map(|w| {
+                    let seconds = cost[w[0]][w[1]];
+                    crate::tasks::Projected {
+                        id: queued[w[1] - 1].0,
+                        seconds,
+                        interval: model.task_interval(seconds, appeal_learn::NOMINAL),
+                    }
+                })
+                .collect();
+            Ok(Action::Reorder(order))
+        })
+        .await
+        .map_err(|e| ApiError::Unavailable(format!("ordering the queue failed: {e}")))?
     }
 
     /// Checks that `goal` can be planned to, from where the robot believes it is.

@@ -11,6 +11,7 @@
 //! {"cmd": "pause"}   {"cmd": "resume"}
 //! {"cmd": "speed", "factor": 10}
 //! {"cmd": "policy", "name": "random"}
+//! {"cmd": "reorder"}
 //! ```
 //!
 //! Unknown commands and unknown fields are errors: the input comes from anyone who can reach the
@@ -53,6 +54,9 @@ pub enum Command {
     Speed { factor: f64 },
     /// Switch the expansion policy (takes effect at the next MDPgoto expansion).
     Policy { name: String },
+    /// Reorder the queued tasks by projected time: the order with the least projected total
+    /// from where the running task ends (or the robot is), as `appeal run --order projected`.
+    Reorder,
 }
 
 impl Command {
@@ -66,13 +70,14 @@ impl Command {
             Command::Resume => "resume",
             Command::Speed { .. } => "speed",
             Command::Policy { .. } => "policy",
+            Command::Reorder => "reorder",
         }
     }
 }
 
 /// The tags of every command, for error messages.
-pub const COMMAND_TAGS: [&str; 7] = [
-    "add_task", "add_goal", "cancel", "pause", "resume", "speed", "policy",
+pub const COMMAND_TAGS: [&str; 8] = [
+    "add_task", "add_goal", "cancel", "pause", "resume", "speed", "policy", "reorder",
 ];
 
 /// The body of `POST /api/tasks`: a point or a named goal.

@@ -269,6 +269,7 @@ pub(crate) async fn dispatch(
             Action::Speed(factor)
         }
         Command::Policy { name } => Action::Policy(app.policy(name).await?),
+        Command::Reorder => app.reorder_by_projection().await?,
     };
     app.act(action).await
 }

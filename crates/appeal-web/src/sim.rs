@@ -40,6 +40,9 @@ pub(crate) enum Action {
     Resume,
     Speed(f64),
     Policy(Box<dyn ExpansionPolicy>),
+    /// Put the queued tasks in this order, each with its projected time and interval; refused
+    /// when the queue changed since the order was computed.
+    Reorder(Vec<crate::tasks::Projected>),
 }
 
 /// What the handlers ask the simulation thread.
@@ -51,6 +54,11 @@ pub(crate) enum Request {
     /// The full plan snapshot and its text rendering.
     Plan {
         reply: oneshot::Sender<Option<(PlanSnapshot, String)>>,
+    },
+    /// Where the queue starts (the running task's goal, else the pose estimate) and the queued
+    /// tasks' ids and goals, for ordering them off this thread.
+    Queue {
+        reply: oneshot::Sender<(Vec2, Vec<(u64, Vec2)>)>,
     },
 }
 
@@ -73,6 +81,8 @@ pub(crate) struct LoopConfig {
     pub paused: bool,
     pub publish_period: Duration,
     pub max_queue: usize,
+    /// The cost model, for the intervals of the predicted times (none: no intervals shown).
+    pub model: Option<Arc<dyn appeal_agent::CostModel>>,
 }
 
 /// Plan messages are sent at most this often (the tree changes a few times a second at most
@@ -288,6 +298,11 @@ impl SimLoop {
                     let id = self.exec.current().map_or(0, |t| t.id);
                     let view = ExpansionView::new(id, rec);
                     self.book.expanded(id, &view);
+                    if let Some(m) = &self.config.model {
+                        self.book.predicted_interval(id, |total| {
+                            m.task_interval(total, appeal_learn::NOMINAL)
+                        });
+                    }
                     self.expansion = Some(view);
                 }
                 ExecEvent::ApproachFinished(a) => {
@@ -327,6 +342,14 @@ impl SimLoop {
                     )
                 });
                 let _ = reply.send(plan);
+            }
+            Request::Queue { reply } => {
+                let from = self
+                    .exec
+                    .current()
+                    .map_or(self.exec.pose().position(), |t| t.goal);
+                let queued = self.exec.queued().map(|t| (t.id, t.goal)).collect();
+                let _ = reply.send((from, queued));
             }
         }
     }
@@ -383,6 +406,16 @@ impl SimLoop {
                 let name = p.name();
                 self.exec.set_expansion_policy(p);
                 Ok(serde_json::json!({ "policy": name }))
+            }
+            Action::Reorder(order) => {
+                let ids: Vec<u64> = order.iter().map(|p| p.id).collect();
+                if !self.exec.reorder(&ids) {
+                    return Err(ApiError::Unavailable(
+                        "the queue changed while it was being ordered; reorder again".into(),
+                    ));
+                }
+                self.book.reorder(&order);
+                Ok(serde_json::json!({ "order": ids }))
             }
         }
     }

@@ -10,6 +10,15 @@ use appeal_agent::TaskReport;
 use appeal_core::Vec2;
 use std::collections::VecDeque;
 
+/// A queued task's place after reordering by projected time: its projected duration from the
+/// task before it, and that duration's interval when the model has calibrated ones.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Projected {
+    pub id: u64,
+    pub seconds: f64,
+    pub interval: Option<[f64; 2]>,
+}
+
 /// Finished tasks kept for the page.
 pub const HISTORY: usize = 50;
 
@@ -61,6 +70,37 @@ impl TaskBook {
             }
             t.predicted_now = Some(r3(elapsed + p.predicted_total));
         }
+    }
+
+    /// Gives the prediction of task `id` at its start its interval, `interval(predicted)` (the
+    /// model's, at the nominal level), once.
+    pub fn predicted_interval(&mut self, id: u64, interval: impl FnOnce(f64) -> Option<[f64; 2]>) {
+        if let Some(t) = self.open_mut(id)
+            && t.predicted_interval.is_none()
+            && let Some(p) = t.predicted_at_start
+        {
+            t.predicted_interval = interval(p).map(|[a, b]| [r3(a), r3(b)]);
+        }
+    }
+
+    /// The queue was reordered (the executive's queue already is): the queued tasks in `order`,
+    /// each with its projected time; the running task stays first.
+    pub fn reorder(&mut self, order: &[Projected]) {
+        let (mut queued, running): (Vec<TaskView>, Vec<TaskView>) = self
+            .open
+            .drain(..)
+            .partition(|t| t.state == TaskState::Queued);
+        self.open = running;
+        for p in order {
+            if let Some(k) = queued.iter().position(|t| t.id == p.id) {
+                let mut t = queued.remove(k);
+                t.projected = Some(r3(p.seconds));
+                t.projected_interval = p.interval.map(|[a, b]| [r3(a), r3(b)]);
+                self.open.push(t);
+            }
+        }
+        // Whatever was not in the order (none, when the executive accepted it) keeps its place.
+        self.open.extend(queued);
     }
 
     /// Task `report.id` ended (done, failed, cancelled or rejected).
@@ -168,6 +208,27 @@ mod tests {
         assert_eq!(f[1].state, TaskState::Done);
         assert_eq!(f[1].actual, Some(10.5));
         assert!(!b.is_open(1) && !b.is_open(2));
+    }
+
+    #[test]
+    fn reordering_keeps_the_running_task_first_and_shows_projections() {
+        let mut b = TaskBook::default();
+        for k in 0..4 {
+            b.add(None, Vec2::new(k as f64, 0.0), 0.0);
+        }
+        b.started(1, 1.0, "PROJ".into());
+        let p = |id, seconds| Projected {
+            id,
+            seconds,
+            interval: Some([seconds - 1.0, seconds + 2.0]),
+        };
+        b.reorder(&[p(4, 5.0), p(2, 7.5), p(3, 3.25)]);
+        let open = b.open_at(2.0);
+        let ids: Vec<u64> = open.iter().map(|t| t.id).collect();
+        assert_eq!(ids, [1, 4, 2, 3]);
+        assert_eq!(open[1].projected, Some(5.0));
+        assert_eq!(open[3].projected_interval, Some([2.25, 5.25]));
+        assert_eq!(open[0].projected, None);
     }
 
     #[test]

@@ -134,6 +134,13 @@ pub struct TaskView {
     pub predicted_at_start: Option<f64>,
     /// Elapsed plus the latest projection's predicted rest, s.
     pub predicted_now: Option<f64>,
+    /// The interval (nominal level, 80 %) of `predicted_at_start`, s, when the model has
+    /// calibrated intervals.
+    pub predicted_interval: Option<[f64; 2]>,
+    /// A queued task's projected duration from the task before it, s, once the queue was
+    /// reordered by projected time, and its interval.
+    pub projected: Option<f64>,
+    pub projected_interval: Option<[f64; 2]>,
     /// The measured duration, s, once it is done.
     pub actual: Option<f64>,
     pub approaches: usize,
@@ -158,6 +165,9 @@ impl TaskView {
             elapsed: None,
             predicted_at_start: None,
             predicted_now: None,
+            predicted_interval: None,
+            projected: None,
+            projected_interval: None,
             actual: None,
             approaches: 0,
             recoveries: 0,

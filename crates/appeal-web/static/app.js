@@ -260,11 +260,16 @@
       if (t.reason) b.title = t.reason;
       c[2].append(b);
       if (t.reason && !open) c[2].append(el('div', 'goal', t.reason.length > 60 ? t.reason.slice(0, 60) + '…' : t.reason));
-      const pred = t.predicted_at_start;
-      c[3].textContent = pred == null ? '—' : pred.toFixed(1);
+      // The ETA: predicted at the start (running, finished) or projected by a reorder (queued),
+      // with its 80 % interval when the model has calibrated ones.
+      const pred = t.predicted_at_start != null ? t.predicted_at_start : t.projected;
+      const iv = t.predicted_at_start != null ? t.predicted_interval : t.projected_interval;
+      c[3].textContent = pred == null ? '—' : pred.toFixed(1) + (iv ? ` [${iv[0].toFixed(0)}, ${iv[1].toFixed(0)}]` : '');
       c[3].title = pred == null
         ? 'no prediction: this policy does not project with a learned model'
-        : `predicted at the start; now ${f1(t.predicted_now)} s`;
+        : t.predicted_at_start == null
+          ? 'projected time from the task before it (queue reordered by projected time)'
+          : `predicted at the start${iv ? ', 80 % interval' : ' (the model has no calibrated interval)'}; now ${f1(t.predicted_now)} s`;
       c[4].textContent = t.elapsed == null ? '—' : t.elapsed.toFixed(1);
       c[5].textContent = t.actual == null ? '—' : t.actual.toFixed(1);
       c[5].title = t.actual == null ? '' : `${t.approaches} ApproachPoints, ${t.recoveries} recoveries, ${f1(t.distance)} m driven`;
@@ -693,6 +698,10 @@
     if (!name) return;
     const j = await command({ cmd: 'add_goal', goal: name });
     if (j) showOk(`Task #${j.task.id} added: go to ${j.task.name}`);
+  });
+  $('reorder').addEventListener('click', async () => {
+    const j = await command({ cmd: 'reorder' });
+    if (j) showOk(j.order.length ? `Queue reordered by projected time: #${j.order.join(', #')}` : 'Nothing queued to reorder');
   });
   $('taskRows').addEventListener('click', (ev) => {
     const id = ev.target && ev.target.dataset && ev.target.dataset.cancel;

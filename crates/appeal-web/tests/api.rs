@@ -713,3 +713,98 @@ async fn a_real_slam_map_is_served_in_its_own_frame() {
     assert!(r.message().contains("--goals"), "{}", r.message());
     server.shutdown().await.unwrap();
 }
+
+/// A learned cost model with calibrated intervals: time ≈ PathLength / 0.5 m/s plus skewed
+/// noise, on synthetic features (a fixed LCG), calibrated on fresh rows grouped in tasks of 4.
+fn learned_model_with_intervals() -> std::sync::Arc<dyn appeal_agent::CostModel> {
+    let mut state = 7u64;
+    let mut uniform = move || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((state >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    };
+    let mut names: Vec<String> = appeal_agent::FEATURE_NAMES
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    names.push(appeal_agent::cost_model::EXPANSION_INPUT.into());
+    let mut make = |n: usize| {
+        let rows: Vec<Vec<f64>> = (0..n)
+            .map(|_| {
+                let mut r: Vec<f64> = (0..names.len()).map(|_| uniform()).collect();
+                r[0] = 5.0 * uniform();
+                r
+            })
+            .collect();
+        let y: Vec<f64> = rows
+            .iter()
+            .map(|r| r[0] / 0.5 + 0.5 * -uniform().ln())
+            .collect();
+        appeal_learn::Dataset::new(names.clone(), "Duration", rows, y).unwrap()
+    };
+    let (train, calib) = (make(400), make(400));
+    let tree = appeal_learn::ModelTree::params().fit(&train).unwrap();
+    let tasks: Vec<f64> = (0..calib.len()).map(|i| (i / 4) as f64).collect();
+    let iv = tree.calibrate(&calib, Some(&tasks), "calib").unwrap();
+    let tree = tree.with_intervals(Some(iv));
+    std::sync::Arc::new(appeal_agent::LearnedModel::from_tree(tree, "synthetic").unwrap())
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn reorder_puts_the_queue_in_projected_order_with_intervals() {
+    // Without a model there is nothing to project with: a clear refusal.
+    let mut o = floor_options();
+    o.paused = true;
+    let server = serve(o).await;
+    let r = post(server.addr(), "/api/command", r#"{"cmd": "reorder"}"#).await;
+    assert!(r.status >= 400 && r.message().contains("--model"), "{}", r.text());
+    server.shutdown().await.unwrap();
+
+    let mut o = floor_options();
+    o.paused = true; // nothing starts: every task stays queued, the order is the projection's
+    o.model = Some(learned_model_with_intervals());
+    let server = serve(o).await;
+    let addr = server.addr();
+    // Far, near, middle: C through the door, a point beside the start, B in the left room.
+    let mut ids = Vec::new();
+    for body in [
+        r#"{"goal": "C"}"#,
+        r#"{"x": 2.5, "y": 2.0, "name": "near"}"#,
+        r#"{"goal": "B"}"#,
+    ] {
+        ids.push(post(addr, "/api/tasks", body).await.json()["task"]["id"].as_u64().unwrap());
+    }
+    let r = post(addr, "/api/command", r#"{"cmd": "reorder"}"#).await;
+    assert_eq!(r.status, 200, "{}", r.text());
+    let order: Vec<u64> = r.json()["order"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_u64().unwrap())
+        .collect();
+    let mut sorted = order.clone();
+    sorted.sort_unstable();
+    assert_eq!(sorted, ids);
+    // The near point first, C (beyond the door) not before B.
+    assert_eq!(order[0], ids[1], "{order:?}");
+    let s = state(addr).await;
+    let queued: Vec<u64> = s["tasks"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|t| t["id"].as_u64().unwrap())
+        .collect();
+    assert_eq!(queued, order, "{s}");
+    for id in &order {
+        let t = task(&s, *id).unwrap();
+        let p = t["projected"].as_f64().unwrap();
+        let iv = t["projected_interval"].as_array().unwrap();
+        let (lo, hi) = (iv[0].as_f64().unwrap(), iv[1].as_f64().unwrap());
+        assert!(p > 0.0 && lo <= p && p <= hi, "{t}");
+    }
+    // Again: already in the best order, so the same order.
+    let again = post(addr, "/api/command", r#"{"cmd": "reorder"}"#).await.json();
+    assert_eq!(again["order"], serde_json::json!(order));
+    server.shutdown().await.unwrap();
+}

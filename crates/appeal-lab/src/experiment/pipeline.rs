@@ -454,19 +454,27 @@ pub fn learn(
         let by_row = params.fit(&rows.train)?;
         let tasks = task_labels(examples, episodes_of);
         let pick = |v: &[f64]| test_idx.iter().map(|&i| v[i]).collect::<Vec<f64>>();
-        let (intervals, calibration) = appeal_learn::calibrate_held_out(
+        // One held-out episode cannot be split into a calibration and a check half: then the
+        // model claims no intervals rather than calibrating and checking on the same episode.
+        let calibration = match appeal_learn::calibrate_held_out(
             &tree,
             &test_set,
             &pick(&groups),
             Some(&pick(&tasks)),
             derive_seed(config.seed, 4),
             "held-out episodes",
-        )?;
-        tree = tree.with_intervals(Some(intervals));
+        ) {
+            Ok((intervals, calibration)) => {
+                tree = tree.with_intervals(Some(intervals));
+                Some(calibration)
+            }
+            Err(LearnError::TooFewRows { .. }) => None,
+            Err(e) => return Err(e.into()),
+        };
         (
             Some(tree.evaluate(&test_set, "held-out episodes")?),
             Some(by_row.evaluate(&rows.test, "held-out rows")?),
-            Some(calibration),
+            calibration,
         )
     };
     Ok(LearnedCost {
