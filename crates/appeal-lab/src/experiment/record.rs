@@ -25,6 +25,11 @@ pub struct RunRecord {
     /// What a projecting policy did (counts only: CPU times are not reproducible).
     #[serde(default)]
     pub projection: Option<ProjectionCounts>,
+    /// Per task (tour order), the projection's predicted time to the goal at the task's first
+    /// decision, s: the task's ETA. None for a method that does not project; empty in
+    /// checkpoints written before ETAs were kept.
+    #[serde(default)]
+    pub etas: Vec<Option<f64>>,
 }
 
 /// The reproducible part of a projecting policy's statistics.
@@ -94,6 +99,21 @@ impl RunRecord {
                 .map(Decision::from),
             first_projection: result.expansions.iter().find(projected).map(Decision::from),
             projection: result.policy_stats.as_ref().map(ProjectionCounts::of),
+            etas: result
+                .reports
+                .iter()
+                .map(|t| {
+                    result
+                        .expansions
+                        .iter()
+                        .find(|x| {
+                            let now = x.now.as_secs_f64();
+                            x.attempt == 0 && now >= t.started && now <= t.ended
+                        })
+                        .and_then(|x| x.choice.as_ref()?.projection.as_ref())
+                        .map(|p| p.predicted_total)
+                })
+                .collect(),
         }
     }
 
