@@ -2,7 +2,7 @@
 //! goal; a small round runs in every order and the projected one is announced with its time.
 
 mod common;
-use common::appeal;
+use common::{appeal, write_model};
 
 fn text(out: &std::process::Output) -> String {
     format!(
@@ -51,34 +51,6 @@ fn visit_errors_name_the_flag_or_the_goal() {
         &["errands", "--model", "missing.json", "-o", o],
         "missing.json",
     );
-}
-
-/// A model from `appeal learn` on synthetic data: seconds = 1.5 · PathLength + 0.4 · TotalTurning.
-fn write_model(dir: &std::path::Path) -> std::path::PathBuf {
-    let mut csv = String::from("Episode,");
-    csv.push_str(&appeal_agent::FEATURE_NAMES.join(","));
-    csv.push_str(",Expansion,Duration\n");
-    for i in 0..200 {
-        let (len, turn) = (0.5 + (i % 37) as f64 * 0.1, (i % 11) as f64 * 0.2);
-        let mut row = vec![0.0; appeal_agent::FEATURE_NAMES.len()];
-        row[0] = len;
-        row[7] = turn;
-        let cells: Vec<String> = row.iter().map(|v| v.to_string()).collect();
-        let expansion = [1.0, 2.0, 4.0][i % 3];
-        let y = 1.5 * len + 0.4 * turn;
-        csv.push_str(&format!("{},{},{expansion},{y}\n", i / 10, cells.join(",")));
-    }
-    let data = dir.join("data.csv");
-    std::fs::write(&data, csv).unwrap();
-    let model = dir.join("model.json");
-    let out = appeal(&[
-        "learn",
-        data.to_str().unwrap(),
-        "-o",
-        model.to_str().unwrap(),
-    ]);
-    assert!(out.status.success(), "{}", text(&out));
-    model
 }
 
 #[test]

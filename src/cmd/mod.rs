@@ -17,6 +17,7 @@ mod map_variant;
 mod model;
 mod plan;
 mod policy;
+mod projection;
 mod record;
 mod replay;
 mod robot;
@@ -72,6 +73,9 @@ pub enum Command {
     /// The simulated robot as a ROS 2 robot on zenoh (`robot serve`), for `run --robot zenoh`
     /// and ROS 2 tools.
     Robot(robot::RobotArgs),
+    /// Plan projection as a service on zenoh (`projection serve`), for `run --projection remote`
+    /// on another machine.
+    Projection(projection::ProjectionArgs),
     /// Measure reliability: many random navigation tasks on generated offices with boxes and
     /// people; failures by reason, each with a command that reproduces it.
     Stress(stress::StressArgs),
@@ -98,5 +102,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Replay(args) => replay::run(args),
         Command::Errands(args) => errands::run(args),
         Command::Robot(args) => robot::run(args),
+        Command::Projection(args) => projection::run(args),
     }
 }

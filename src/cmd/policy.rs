@@ -1,7 +1,9 @@
 //! Building an expansion policy from its command-line name and an optional model file.
 
 use anyhow::Context;
-use appeal_agent::{CostModel, ExpansionPolicy, LearnedModel, PolicySpec, ProjectionMode};
+use appeal_agent::{
+    CostModel, ExpansionPolicy, LearnedModel, PolicySpec, ProjectionMode, Projector,
+};
 use appeal_lab::Scenario;
 use std::path::Path;
 use std::sync::Arc;
@@ -20,6 +22,18 @@ pub fn build(
     seed: u64,
     mode: ProjectionMode,
 ) -> anyhow::Result<Box<dyn ExpansionPolicy>> {
+    build_with(spec, model, scenario, seed, mode, None)
+}
+
+/// [`build`] with the projection searches run by `projector` (`run --projection remote`).
+pub fn build_with(
+    spec: &PolicySpec,
+    model: Option<&Path>,
+    scenario: &Scenario,
+    seed: u64,
+    mode: ProjectionMode,
+    projector: Option<Box<dyn Projector>>,
+) -> anyhow::Result<Box<dyn ExpansionPolicy>> {
     let model = if spec.needs_model() {
         model.map(load_model).transpose()?
     } else {
@@ -28,5 +42,5 @@ pub fn build(
         }
         None
     };
-    Ok(spec.build(&scenario.world, seed, model, mode)?)
+    Ok(spec.build_with(&scenario.world, seed, model, mode, projector)?)
 }

@@ -3,7 +3,12 @@
 use super::common::{
     OutputArgs, ScenarioArgs, SeedArg, parse_sequence, prepare_out_dir, write_file,
 };
-use super::zenoh_args::{DEFAULT_ENDPOINT, ZenohArgs, interrupt_flag};
+use super::zenoh_args::{DEFAULT_ENDPOINT, PROJECTION_ENDPOINT, ZenohArgs, interrupt_flag};
+use anyhow::Context;
+use appeal_zenoh::RemoteProjector;
+use appeal_zenoh::projection::fingerprint;
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
 use appeal_agent::{PolicySpec, PolicyStats, ProjectionMode, TaskReport};
 use appeal_lab::faults::{FaultsFile, schedule};
 use appeal_lab::mission::localizer_seed;
@@ -80,6 +85,20 @@ pub struct RunArgs {
     /// With --robot zenoh: wall-clock seconds without news after which the robot is gone.
     #[arg(long, default_value_t = 2.0, value_name = "S")]
     pub robot_timeout: f64,
+    /// Where plan projection runs: here, or on `appeal projection serve` reached over zenoh
+    /// (--zenoh; default tcp/127.0.0.1:7448), projecting here whenever no answer comes within
+    /// --projection-timeout. The decisions are the same either way.
+    #[arg(long, value_enum, default_value_t = ProjectionAt::Local)]
+    pub projection: ProjectionAt,
+    /// With --projection remote: milliseconds to wait for each answer.
+    #[arg(long, default_value_t = 200, value_name = "MS", value_parser = clap::value_parser!(u64).range(1..=60_000))]
+    pub projection_timeout: u64,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum ProjectionAt {
+    Local,
+    Remote,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -121,6 +140,10 @@ struct ProjectionReport {
     used: u64,
     late: u64,
     stale: u64,
+    /// --projection remote: decisions the remote service answered, and those projected here
+    /// because it did not answer in time.
+    remote: u64,
+    fallback: u64,
 }
 
 impl ProjectionReport {
@@ -135,8 +158,61 @@ impl ProjectionReport {
             used: s.used,
             late: s.late,
             stale: s.stale,
+            remote: s.remote,
+            fallback: s.fallback,
         }
     }
+}
+
+/// The one zenoh session of a run, for the robot and the projection service: the given endpoints,
+/// or the defaults of each (the robot's tcp/127.0.0.1:7447, the service's 7448).
+fn zenoh_session(args: &RunArgs) -> anyhow::Result<appeal_zenoh::Session> {
+    let mut options = args.zenoh.session(None, None);
+    let z = &args.zenoh;
+    if z.connect.is_empty() && z.listen.is_empty() && z.zenoh_config.is_none() {
+        if args.robot == RobotKind::Zenoh {
+            options.connect.push(DEFAULT_ENDPOINT.to_owned());
+        }
+        if args.projection == ProjectionAt::Remote {
+            options.connect.push(PROJECTION_ENDPOINT.to_owned());
+        }
+    }
+    Ok(options.open()?)
+}
+
+type FallbackReason = Arc<Mutex<Option<appeal_zenoh::projection::RemoteError>>>;
+
+/// `--projection remote`: the projector on the service, and where it keeps why it last fell back.
+fn remote_projector(
+    args: &RunArgs,
+    scenario: &appeal_lab::Scenario,
+    session: &appeal_zenoh::Session,
+) -> anyhow::Result<(Box<dyn appeal_agent::Projector>, FallbackReason)> {
+    if !args.policy.needs_model() {
+        anyhow::bail!(
+            "--projection remote serves the projecting policies: pass --policy proj or proj:K"
+        );
+    }
+    if args.asynchronous {
+        anyhow::bail!(
+            "--projection remote runs the synchronous searches remotely; drop --async (the \
+             background worker projects here)"
+        );
+    }
+    let Some(model) = &args.model else {
+        anyhow::bail!("{} needs a learned cost model: pass --model MODEL.json", args.policy);
+    };
+    let bytes =
+        std::fs::read(model).with_context(|| format!("cannot read {}", model.display()))?;
+    let projector = RemoteProjector::new(
+        session,
+        &args.zenoh.keys()?,
+        Duration::from_millis(args.projection_timeout),
+        &scenario.world,
+        fingerprint(&bytes),
+    )?;
+    let reason = projector.last_error();
+    Ok((Box::new(projector), reason))
 }
 
 pub fn run(args: RunArgs) -> anyhow::Result<()> {
@@ -160,12 +236,26 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     };
     // --model may serve the order alone; then the policy is not told about it.
     let ordered_only = args.visit.is_some() && !args.policy.needs_model();
-    let policy = super::policy::build(
+    let remote = args.projection == ProjectionAt::Remote;
+    let session = if args.robot == RobotKind::Zenoh || remote {
+        Some(zenoh_session(&args)?)
+    } else {
+        None
+    };
+    let (projector, fallback_reason) = match (&session, remote) {
+        (Some(session), true) => {
+            let (p, reason) = remote_projector(&args, &scenario, session)?;
+            (Some(p), Some(reason))
+        }
+        _ => (None, None),
+    };
+    let policy = super::policy::build_with(
         &args.policy,
         args.model.as_deref().filter(|_| !ordered_only),
         &scenario,
         args.seed.seed,
         mode,
+        projector,
     )?;
 
     let mut recorder = match &args.record.record {
@@ -241,7 +331,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
             if !(args.robot_timeout.is_finite() && args.robot_timeout > 0.0) {
                 anyhow::bail!("--robot-timeout must be a positive number of seconds");
             }
-            let session = args.zenoh.session(None, Some(DEFAULT_ENDPOINT)).open()?;
+            let session = session.clone().expect("opened for --robot zenoh");
             let robot_options = RobotOptions {
                 lockstep: args.lockstep,
                 timeout: std::time::Duration::from_secs_f64(args.robot_timeout),
@@ -345,6 +435,16 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
             p.late,
             p.stale
         );
+        if remote {
+            let reason = fallback_reason
+                .as_ref()
+                .and_then(|r| r.lock().ok().and_then(|e| e.clone()))
+                .map_or(String::new(), |e| format!(" (latest: {e})"));
+            println!(
+                "remote projection: {} answered remotely, {} projected here{reason}",
+                p.remote, p.fallback
+            );
+        }
     }
     println!("wrote {}", args.output.out.display());
     Ok(())

@@ -16,6 +16,10 @@ use appeal_map::{OfficeParams, generate_office, load_goals, load_map, validate_g
 use appeal_web::ServeOptions;
 
 use super::common::{ScenarioArgs, SeedArg, load_agent, load_sim};
+use super::run::RobotKind;
+use super::zenoh_args::{DEFAULT_ENDPOINT, ZenohArgs, interrupt_flag};
+use appeal_zenoh::{RobotOptions, ZenohRobot};
+use std::time::Duration;
 
 /// Serve the simulated robot on a web page: give it navigation tasks and watch it plan.
 #[derive(Debug, clap::Args)]
@@ -84,6 +88,19 @@ pub struct ServeArgs {
     /// State messages per second to each viewer (10 to 60).
     #[arg(long, default_value_t = 20.0, value_name = "HZ")]
     pub publish_hz: f64,
+    /// The robot: the in-process simulator, or a ROS 2 robot over zenoh (`appeal robot serve`, or
+    /// a real one behind zenoh-bridge-ros2dds) standing at --start; the page then shows what the
+    /// execution layer knows of it (no ground truth, people or boxes).
+    #[arg(long, value_enum, default_value_t = RobotKind::Sim)]
+    pub robot: RobotKind,
+    #[command(flatten)]
+    pub zenoh: ZenohArgs,
+    /// With --robot zenoh: the robot steps once per cmd_vel (`appeal robot serve --lockstep`).
+    #[arg(long)]
+    pub lockstep: bool,
+    /// With --robot zenoh: wall-clock seconds without news after which the robot is gone.
+    #[arg(long, default_value_t = 2.0, value_name = "S")]
+    pub robot_timeout: f64,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -170,9 +187,34 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
     options.limits.max_queue = args.max_queue as usize;
     let addr = SocketAddr::new(args.bind, args.port);
     options.access = access;
+    let robot = match args.robot {
+        RobotKind::Sim => None,
+        RobotKind::Zenoh => {
+            if !(args.robot_timeout.is_finite() && args.robot_timeout > 0.0) {
+                bail!("--robot-timeout must be a positive number of seconds");
+            }
+            let session = args.zenoh.session(None, Some(DEFAULT_ENDPOINT)).open()?;
+            let robot_options = RobotOptions {
+                lockstep: args.lockstep,
+                timeout: Duration::from_secs_f64(args.robot_timeout),
+                ..RobotOptions::default()
+            };
+            Some(
+                ZenohRobot::connect(session, args.zenoh.keys()?, robot_options)?
+                    .with_interrupt(interrupt_flag()?),
+            )
+        }
+    };
+    let remote = robot.is_some();
     println!("building the world model (segmentation, cost map) …");
-    appeal_web::serve_blocking(options, addr, |addr| {
+    appeal_web::serve_blocking_on(options, addr, robot, |addr| {
         println!("appeal serve: open http://{addr}/{query}  (Ctrl-C stops)");
     })?;
+    if remote {
+        // Ctrl-C also reached the robot's interrupt flag: give the simulation thread a few
+        // control periods to see it and publish the zero twist (the robot's watchdog covers
+        // the rest).
+        std::thread::sleep(Duration::from_millis(300));
+    }
     Ok(())
 }

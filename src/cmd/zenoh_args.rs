@@ -66,6 +66,9 @@ impl ZenohArgs {
 /// The default robot endpoint (zenoh's usual port, loopback only).
 pub const DEFAULT_ENDPOINT: &str = "tcp/127.0.0.1:7447";
 
+/// The default endpoint of `appeal projection serve` (the next port, loopback only).
+pub const PROJECTION_ENDPOINT: &str = "tcp/127.0.0.1:7448";
+
 /// A flag set on Ctrl-C (SIGINT) or SIGTERM; a second Ctrl-C exits at once.
 pub fn interrupt_flag() -> anyhow::Result<Arc<AtomicBool>> {
     let flag = Arc::new(AtomicBool::new(false));

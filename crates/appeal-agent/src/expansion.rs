@@ -111,6 +111,12 @@ pub struct PolicyStats {
     pub used: u64,
     pub late: u64,
     pub stale: u64,
+    /// Remote projection: searches answered by the remote service, and searches run here
+    /// because it did not answer in time.
+    #[serde(default)]
+    pub remote: u64,
+    #[serde(default)]
+    pub fallback: u64,
 }
 
 impl PolicyStats {

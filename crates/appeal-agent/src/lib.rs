@@ -51,7 +51,10 @@ pub use features::{
 pub use localizer::{DeadReckoning, LocalizationConfig, Localizer, PoseEstimate};
 pub use log::{ApproachRecord, TaskOutcome, TaskReport};
 pub use policies::{PolicyError, PolicySpec};
-pub use projection::{ProjectionConfig, ProjectionMode, ProjectionPolicy};
+pub use projection::{
+    LocalProjector, Projected, ProjectedBy, ProjectionConfig, ProjectionMode, ProjectionPolicy,
+    Projector,
+};
 pub use replan::{ReplanKind, Replanned};
 pub use run::{Flow, RunEnd, StepView, run};
 pub use world::World;

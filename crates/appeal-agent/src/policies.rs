@@ -6,7 +6,7 @@ use crate::coded::CodedPolicy;
 use crate::config::AgentConfig;
 use crate::cost_model::CostModel;
 use crate::expansion::{DefaultPolicy, ExpansionPolicy, RandomPolicy};
-use crate::projection::{ProjectionConfig, ProjectionMode, ProjectionPolicy};
+use crate::projection::{ProjectionConfig, ProjectionMode, ProjectionPolicy, Projector};
 use crate::world::World;
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -112,6 +112,19 @@ impl PolicySpec {
         model: Option<Arc<dyn CostModel>>,
         mode: ProjectionMode,
     ) -> Result<Box<dyn ExpansionPolicy>, PolicyError> {
+        self.build_with(world, seed, model, mode, None)
+    }
+
+    /// [`PolicySpec::build`] with PROJ's synchronous searches run by `projector` (a remote
+    /// service) instead of in this process; ignored by the policies that do not project.
+    pub fn build_with(
+        &self,
+        world: &Arc<World>,
+        seed: u64,
+        model: Option<Arc<dyn CostModel>>,
+        mode: ProjectionMode,
+        projector: Option<Box<dyn Projector>>,
+    ) -> Result<Box<dyn ExpansionPolicy>, PolicyError> {
         let config: &AgentConfig = world.config();
         match self {
             PolicySpec::Default => Ok(Box::new(DefaultPolicy::new(config.default_index()))),
@@ -123,7 +136,11 @@ impl PolicySpec {
                     horizon: *horizon,
                     ..config.projection
                 };
-                Ok(Box::new(ProjectionPolicy::new(model, config, mode, world)?))
+                let policy = ProjectionPolicy::new(model, config, mode, world)?;
+                Ok(Box::new(match projector {
+                    Some(p) => policy.with_projector(p),
+                    None => policy,
+                }))
             }
         }
     }

@@ -44,6 +44,6 @@ pub use dijkstra::RepairStats;
 pub use error::{Blocked, ConfigError, Endpoint, PlanError};
 pub use moves::Move;
 pub use params::{CostMapConfig, PolicySolver, ValueIterationConfig};
-pub use path::Path;
+pub use path::{Path, PathPartsError};
 pub use policy::{Policy, Replan};
 pub use value_iteration::SweepStats;

@@ -37,6 +37,39 @@ impl Path {
         p
     }
 
+    /// A path rebuilt from what [`Path::points`], [`Path::cells`] and
+    /// [`Path::cell_arc_lengths`] returned (e.g. sent to another process for a remote
+    /// projection). The arc lengths of the points are recomputed, by the same arithmetic as
+    /// the original's, so the rebuilt path answers every query as the original does (its
+    /// [`Path::cost`] is 0: the policy's costs are not carried).
+    pub fn from_parts(
+        points: Vec<Vec2>,
+        cells: Vec<Cell>,
+        cell_arc_lengths: Vec<f64>,
+    ) -> Result<Path, PathPartsError> {
+        if points.is_empty() {
+            return Err(PathPartsError::NoPoints);
+        }
+        if let Some(i) = points.iter().position(|p| !(p.x.is_finite() && p.y.is_finite())) {
+            return Err(PathPartsError::NonFinitePoint(i));
+        }
+        if cells.len() != cell_arc_lengths.len() {
+            return Err(PathPartsError::CellCount {
+                cells: cells.len(),
+                arc_lengths: cell_arc_lengths.len(),
+            });
+        }
+        if let Some(i) = (0..cell_arc_lengths.len()).find(|&i| {
+            !cell_arc_lengths[i].is_finite() || (i > 0 && cell_arc_lengths[i] < cell_arc_lengths[i - 1])
+        }) {
+            return Err(PathPartsError::CellArcLength(i));
+        }
+        let mut p = Path::from_points(points);
+        p.cells = cells;
+        p.cell_s = cell_arc_lengths;
+        Ok(p)
+    }
+
     fn recompute_arc_lengths(&mut self) {
         fill_arc_lengths(&self.points, &mut self.s);
     }
@@ -238,6 +271,19 @@ impl Path {
     }
 }
 
+/// Why [`Path::from_parts`] refused its parts.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum PathPartsError {
+    #[error("a path needs at least one point")]
+    NoPoints,
+    #[error("point {0} of the path is not finite")]
+    NonFinitePoint(usize),
+    #[error("{cells} cells but {arc_lengths} cell arc lengths: one each")]
+    CellCount { cells: usize, arc_lengths: usize },
+    #[error("cell arc length {0} is not finite or smaller than the one before")]
+    CellArcLength(usize),
+}
+
 /// Cumulative arc lengths of a polyline into `s`.
 pub(crate) fn fill_arc_lengths(points: &[Vec2], s: &mut Vec<f64>) {
     s.clear();
@@ -254,6 +300,34 @@ pub(crate) fn fill_arc_lengths(points: &[Vec2], s: &mut Vec<f64>) {
 mod tests {
     use super::*;
     use std::f64::consts::FRAC_PI_2;
+
+    #[test]
+    fn from_parts_rebuilds_the_same_path_and_checks_its_parts() {
+        let p = l_path();
+        let cells = vec![Cell::new(0, 0), Cell::new(1, 0)];
+        let q = Path::from_parts(p.points().to_vec(), cells.clone(), vec![0.0, 0.5]).unwrap();
+        assert_eq!(q.points(), p.points());
+        assert_eq!(q.arc_lengths(), p.arc_lengths());
+        assert_eq!(q.cells(), &cells[..]);
+        assert_eq!(q.cells_between(0.1, 1.0), &cells[1..]);
+        assert_eq!(
+            Path::from_parts(Vec::new(), Vec::new(), Vec::new()),
+            Err(PathPartsError::NoPoints)
+        );
+        let nan = vec![Vec2::new(0.0, 0.0), Vec2::new(f64::NAN, 1.0)];
+        assert_eq!(
+            Path::from_parts(nan, Vec::new(), Vec::new()),
+            Err(PathPartsError::NonFinitePoint(1))
+        );
+        assert!(matches!(
+            Path::from_parts(p.points().to_vec(), cells.clone(), vec![0.0]),
+            Err(PathPartsError::CellCount { .. })
+        ));
+        assert_eq!(
+            Path::from_parts(p.points().to_vec(), cells, vec![0.5, 0.1]),
+            Err(PathPartsError::CellArcLength(1))
+        );
+    }
 
     fn l_path() -> Path {
         Path::from_points(vec![

@@ -7,7 +7,7 @@ use crate::error::{ApiError, SetupError};
 use crate::options::{Limits, ServeOptions};
 use crate::policy::{PolicyContext, make_policy};
 use crate::protocol::{MAX_SPEED, MIN_SPEED};
-use crate::sim::{Action, LoopConfig, Published, Request, SimLoop};
+use crate::sim::{Action, LoopConfig, Published, Request, ServedRobot, SimLoop};
 use crate::viewer::Stats;
 use appeal_agent::{CostModel, ExpansionPolicy, ProjectionMode, World};
 use appeal_core::Vec2;
@@ -36,8 +36,31 @@ pub(crate) struct AppState {
     pub stats: Stats,
 }
 
-/// Builds the world, the robot and the executive, and starts the simulation thread.
-pub(crate) fn build(options: ServeOptions) -> Result<Arc<AppState>, SetupError> {
+/// What building a robot may look at: the world, the simulator's configuration, the start pose,
+/// the seed and the goals to keep clear of boxes.
+pub(crate) struct RobotSetup<'a> {
+    pub world: &'a World,
+    pub sim: &'a appeal_sim::SimConfig,
+    pub start: appeal_core::Pose2,
+    pub seed: u64,
+    pub keep: &'a [Vec2],
+}
+
+/// The simulated robot of the options.
+pub(crate) fn sim_robot(s: RobotSetup<'_>) -> Result<SimRobot, SetupError> {
+    Ok(SimRobot::builder(s.world.grid(), s.sim)
+        .start(s.start)
+        .seed(s.seed)
+        .keep_clear(s.keep)
+        .build()?)
+}
+
+/// Builds the world, the robot (`robot`: the simulator, [`sim_robot`], or one elsewhere) and the
+/// executive, and starts the simulation thread.
+pub(crate) fn build<R: ServedRobot>(
+    options: ServeOptions,
+    robot: impl FnOnce(RobotSetup<'_>) -> Result<R, SetupError>,
+) -> Result<Arc<AppState>, SetupError> {
     let ServeOptions {
         grid,
         map_name,
@@ -83,11 +106,13 @@ pub(crate) fn build(options: ServeOptions) -> Result<Arc<AppState>, SetupError> 
         reason,
     })?;
     let keep: Vec<Vec2> = goals.iter().map(Goal::position).collect();
-    let robot = SimRobot::builder(world.grid(), &sim)
-        .start(start)
-        .seed(seed)
-        .keep_clear(&keep)
-        .build()?;
+    let robot = robot(RobotSetup {
+        world: &world,
+        sim: &sim,
+        start,
+        seed,
+        keep: &keep,
+    })?;
     let exec = world.executive(start, expansion, seed)?;
     let images = MapImages::new(world.grid(), world.segmentation())?;
     let info = MapInfo::new(
@@ -111,7 +136,8 @@ pub(crate) fn build(options: ServeOptions) -> Result<Arc<AppState>, SetupError> 
         publish_period: Duration::from_secs_f64(1.0 / publish_hz),
         max_queue: limits.max_queue,
     };
-    let sim_loop = SimLoop::new(robot, exec, config, publisher)?;
+    let sim_loop = SimLoop::new(robot, exec, config, publisher)
+        .map_err(|e| SetupError::Robot(e.to_string()))?;
     let (requests, inbox) = mpsc::channel();
     std::thread::Builder::new()
         .name("appeal-sim".into())

@@ -152,6 +152,8 @@ pub enum SetupError {
     Agent(#[from] appeal_agent::ConfigError),
     #[error("cannot place the simulated robot: {0}")]
     Sim(#[from] appeal_sim::SimError),
+    #[error("the robot does not answer: {0}")]
+    Robot(String),
     #[error("the start pose ({x:.2}, {y:.2}) cannot be used: {reason}")]
     Start { x: f64, y: f64, reason: String },
     #[error("expansion policy `{name}`: {reason}")]

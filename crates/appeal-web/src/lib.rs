@@ -7,7 +7,9 @@
 //! simulated robot, its execution layer ([`appeal_agent::Executive`]) and one task queue, shown
 //! live to any number of browsers.
 //!
-//! - [`start`] / [`serve_blocking`]: start the simulation thread and the web server.
+//! - [`start`] / [`serve_blocking`]: start the simulation thread and the web server;
+//!   [`start_with_robot`] / [`serve_blocking_on`] with any [`Robot`] (a ROS 2 robot over zenoh)
+//!   instead of the simulator.
 //! - [`ServeOptions`]: the map, goals, start pose, configs, seed, policy, speed and limits.
 //! - [`make_policy`]: expansion policies by name (`default`, `random`, `coded`, `proj`, `proj:K`).
 //! - [`protocol`]: the commands viewers send; [`views`], [`plan_view`]: what they are sent.
@@ -59,6 +61,9 @@ pub use options::{Limits, ServeOptions};
 pub use policy::{POLICY_CHOICES, PolicyContext, make_policy};
 pub use protocol::Command;
 
+use appeal_core::Robot;
+use appeal_sim::SimRobot;
+use sim::{Remote, ServedRobot};
 use std::net::SocketAddr;
 use tokio::net::TcpListener;
 use tokio::sync::oneshot;
@@ -98,10 +103,29 @@ impl Server {
 ///
 /// Refuses a non-loopback `addr` without an access token ([`Access::token`]).
 pub async fn start(options: ServeOptions, addr: SocketAddr) -> Result<Server, SetupError> {
+    start_on(options, addr, app::sim_robot).await
+}
+
+/// [`start`] with a robot elsewhere instead of the simulator (e.g. appeal-zenoh's `ZenohRobot`):
+/// the page shows what the execution layer knows of it (no ground truth, people or boxes) and
+/// its failures; `options.sim` only states its limits (`AgentConfig::for_robot`).
+pub async fn start_with_robot<R: Robot + Send + 'static>(
+    options: ServeOptions,
+    addr: SocketAddr,
+    robot: R,
+) -> Result<Server, SetupError> {
+    start_on(options, addr, move |_| Ok(Remote(robot))).await
+}
+
+async fn start_on<R: ServedRobot>(
+    options: ServeOptions,
+    addr: SocketAddr,
+    robot: impl FnOnce(app::RobotSetup<'_>) -> Result<R, SetupError> + Send + 'static,
+) -> Result<Server, SetupError> {
     if !addr.ip().is_loopback() && options.access.token.is_none() {
         return Err(SetupError::NeedsToken(addr));
     }
-    let app = tokio::task::spawn_blocking(move || app::build(options))
+    let app = tokio::task::spawn_blocking(move || app::build(options, robot))
         .await
         .map_err(|e| SetupError::Runtime(std::io::Error::other(e.to_string())))??;
     let listener = TcpListener::bind(addr)
@@ -133,6 +157,16 @@ pub fn serve_blocking(
     addr: SocketAddr,
     ready: impl FnOnce(SocketAddr),
 ) -> Result<(), SetupError> {
+    serve_blocking_on(options, addr, None::<SimRobot>, ready)
+}
+
+/// [`serve_blocking`] with `robot` (when given) instead of the simulator, as [`start_with_robot`].
+pub fn serve_blocking_on<R: Robot + Send + 'static>(
+    options: ServeOptions,
+    addr: SocketAddr,
+    robot: Option<R>,
+    ready: impl FnOnce(SocketAddr),
+) -> Result<(), SetupError> {
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()
@@ -140,7 +174,10 @@ pub fn serve_blocking(
         .build()
         .map_err(SetupError::Runtime)?;
     runtime.block_on(async move {
-        let server = start(options, addr).await?;
+        let server = match robot {
+            Some(r) => start_with_robot(options, addr, r).await?,
+            None => start(options, addr).await?,
+        };
         ready(server.addr());
         // Open WebSockets would hold up a graceful shutdown; the page reconnects to a new server.
         let _ = tokio::signal::ctrl_c().await;

@@ -1,6 +1,11 @@
 //! The simulation thread: one robot, one executive, one task queue, paced against the wall clock.
 //!
-//! The thread owns the simulated robot and the execution layer and drives the one control loop's
+//! The robot is any [`Robot`] ([`ServedRobot`]): the simulator, whose ground truth, people and
+//! boxes the page shows, or a robot elsewhere (e.g. over zenoh, [`Remote`]), of which the page
+//! shows what the execution layer knows. A robot that fails (a lost connection, a malformed
+//! message) is told to stop and the page shows why.
+//!
+//! The thread owns the robot and the execution layer and drives the one control loop's
 //! [`step`](appeal_agent::run::step) (observe → executive tick → command → advance) at `speed` ×
 //! real time. Between control steps it
 //! takes requests from the web handlers over a channel and publishes what happened to every viewer
@@ -23,6 +28,7 @@ use crate::views::{
 use appeal_agent::{ExecEvent, Executive, ExpansionPolicy};
 use appeal_core::{Observation, Pose2, Robot, RobotEvent, Vec2};
 use appeal_htn::{PlanSnapshot, RenderOptions};
+use appeal_core::Twist;
 use appeal_sim::SimRobot;
 use axum::extract::ws::Utf8Bytes;
 use serde::Serialize;
@@ -31,6 +37,69 @@ use std::sync::Arc;
 use std::sync::mpsc::{Receiver, RecvTimeoutError};
 use std::time::{Duration, Instant};
 use tokio::sync::{oneshot, watch};
+
+/// A robot the page drives: any [`Robot`], and what a viewer may see of its world beyond what it
+/// senses — only the simulator knows the truth (never used for decisions, as everywhere).
+pub trait ServedRobot: Robot + Send + 'static {
+    /// The true pose, when known.
+    fn truth(&self) -> Option<Pose2> {
+        None
+    }
+    fn people(&self) -> Vec<PersonView> {
+        Vec::new()
+    }
+    fn boxes(&self) -> Vec<BoxView> {
+        Vec::new()
+    }
+}
+
+impl ServedRobot for SimRobot {
+    fn truth(&self) -> Option<Pose2> {
+        Some(self.true_pose())
+    }
+    fn people(&self) -> Vec<PersonView> {
+        SimRobot::people(self)
+            .iter()
+            .map(|p| PersonView {
+                x: r3(p.position().x),
+                y: r3(p.position().y),
+                r: r3(p.radius()),
+                vx: r3(p.velocity().x),
+                vy: r3(p.velocity().y),
+            })
+            .collect()
+    }
+    fn boxes(&self) -> Vec<BoxView> {
+        SimRobot::boxes(self)
+            .iter()
+            .map(|b| BoxView {
+                x: r3(b.centre.x),
+                y: r3(b.centre.y),
+                width: r3(b.width),
+                depth: r3(b.depth),
+            })
+            .collect()
+    }
+}
+
+/// A robot of which the page knows only what the execution layer knows (a ROS 2 robot over
+/// zenoh): no truth, no people, no boxes.
+pub struct Remote<R>(pub R);
+
+impl<R: Robot> Robot for Remote<R> {
+    type Error = R::Error;
+    fn observe(&mut self) -> Result<Observation, Self::Error> {
+        self.0.observe()
+    }
+    fn command(&mut self, cmd: Twist) -> Result<(), Self::Error> {
+        self.0.command(cmd)
+    }
+    fn advance(&mut self, dt: Duration) -> Result<(), Self::Error> {
+        self.0.advance(dt)
+    }
+}
+
+impl<R: Robot + Send + 'static> ServedRobot for Remote<R> {}
 
 /// A checked change for the simulation thread.
 pub(crate) enum Action {
@@ -92,7 +161,8 @@ struct StateMessage<'a> {
     speed: f64,
     achieved_speed: f64,
     policy: String,
-    truth: PoseView,
+    /// The true pose (the simulator only).
+    truth: Option<PoseView>,
     estimate: PoseView,
     velocity: TwistView,
     /// Laser scan, in the frame of the pose estimate.
@@ -118,8 +188,8 @@ struct PlanMessage<'a> {
 }
 
 /// The simulation thread's state.
-pub(crate) struct SimLoop {
-    robot: SimRobot,
+pub(crate) struct SimLoop<R: ServedRobot> {
+    robot: R,
     exec: Executive,
     book: TaskBook,
     config: LoopConfig,
@@ -146,13 +216,13 @@ pub(crate) struct SimLoop {
     publisher: watch::Sender<Arc<Published>>,
 }
 
-impl SimLoop {
+impl<R: ServedRobot> SimLoop<R> {
     pub fn new(
-        mut robot: SimRobot,
+        mut robot: R,
         exec: Executive,
         config: LoopConfig,
         publisher: watch::Sender<Arc<Published>>,
-    ) -> Result<Self, appeal_sim::SimError> {
+    ) -> Result<Self, R::Error> {
         let dt = appeal_agent::run::control_period(&exec);
         let obs = robot.observe()?;
         let now = Instant::now();
@@ -240,7 +310,9 @@ impl SimLoop {
         }
         for _ in 0..n {
             if let Err(e) = self.step() {
-                self.fault = Some(format!("the simulated robot failed: {e}"));
+                self.fault = Some(format!("the robot failed: {e}"));
+                // Whatever went wrong, the robot is told to stop (it may not hear it).
+                let _ = self.robot.command(Twist::STOP);
                 return;
             }
             self.anchor_steps += 1;
@@ -257,7 +329,7 @@ impl SimLoop {
 
     /// One control step: the control loop's [`step`](appeal_agent::run::step), then the
     /// robot time of a control period.
-    fn step(&mut self) -> Result<(), appeal_sim::SimError> {
+    fn step(&mut self) -> Result<(), R::Error> {
         let obs = self.robot.observe()?;
         if obs.events.contains(&RobotEvent::Collision) {
             self.collisions += 1;
@@ -358,7 +430,7 @@ impl SimLoop {
                 self.absorb(&events);
                 if running {
                     // Stop now, not at the next tick: a cancelled robot must not roll on.
-                    let _ = self.robot.command(appeal_core::Twist::STOP);
+                    let _ = self.robot.command(Twist::STOP);
                 } else {
                     self.book.cancelled_queued(id, now);
                 }
@@ -366,7 +438,7 @@ impl SimLoop {
             }
             Action::Pause => {
                 self.config.paused = true;
-                let _ = self.robot.command(appeal_core::Twist::STOP);
+                let _ = self.robot.command(Twist::STOP);
                 Ok(serde_json::json!({ "paused": true }))
             }
             Action::Resume => {
@@ -423,33 +495,12 @@ impl SimLoop {
             speed: self.config.speed,
             achieved_speed: achieved,
             policy: self.exec.expansion_policy().name(),
-            truth: self.robot.true_pose().into(),
+            truth: self.robot.truth().map(PoseView::from),
             estimate: estimate.into(),
             velocity: self.obs.velocity.into(),
             scan: ScanView::from(&self.obs.scan),
-            people: self
-                .robot
-                .people()
-                .iter()
-                .map(|p| PersonView {
-                    x: r3(p.position().x),
-                    y: r3(p.position().y),
-                    r: r3(p.radius()),
-                    vx: r3(p.velocity().x),
-                    vy: r3(p.velocity().y),
-                })
-                .collect(),
-            boxes: self
-                .robot
-                .boxes()
-                .iter()
-                .map(|b| BoxView {
-                    x: r3(b.centre.x),
-                    y: r3(b.centre.y),
-                    width: r3(b.width),
-                    depth: r3(b.depth),
-                })
-                .collect(),
+            people: self.robot.people(),
+            boxes: self.robot.boxes(),
             tasks: self.book.open_at(time),
             finished: self.book.finished_tasks().collect(),
             expansion: self.expansion.as_ref(),

@@ -179,8 +179,10 @@
   function onState(st) {
     S.state = st;
     const last = S.trail[S.trail.length - 1];
-    if (!last || Math.hypot(last[0] - st.truth.x, last[1] - st.truth.y) > 0.03) {
-      S.trail.push([st.truth.x, st.truth.y]);
+    // A remote robot has no ground truth: the page follows the estimate.
+    const at = st.truth || st.estimate;
+    if (!last || Math.hypot(last[0] - at.x, last[1] - at.y) > 0.03) {
+      S.trail.push([at.x, at.y]);
       if (S.trail.length > 1500) S.trail.shift();
     }
     $('clock').textContent = `${st.time.toFixed(1)} s`;
@@ -200,7 +202,7 @@
     if (st.fault) fault.textContent = st.fault;
     if ($('follow').checked && S.map) {
       const r = canvas.getBoundingClientRect();
-      const [sx, sy] = toScreen(st.truth.x, st.truth.y);
+      const [sx, sy] = toScreen(at.x, at.y);
       S.view.ox += r.width / 2 - sx;
       S.view.oy += r.height / 2 - sy;
     }
@@ -593,7 +595,7 @@
   function drawRobot(st) {
     const k = ppm();
     const rr = Math.max(4, S.map.robot_radius * k);
-    const t = st.truth, e = st.estimate;
+    const t = st.truth || st.estimate, e = st.estimate;
     // Estimate: dashed outline with heading.
     const [ex, ey] = toScreen(e.x, e.y);
     ctx.beginPath();

@@ -106,10 +106,21 @@ impl Keys {
 
     /// The key expression of `topic`.
     pub fn key(&self, topic: Topic) -> String {
+        self.under(topic.name())
+    }
+
+    /// The key of the remote projection service (`crate::projection`): appeal's own queryable,
+    /// not a ROS topic, so under an `appeal/` prefix no bridge uses: `appeal/projection`, or
+    /// `bot1/appeal/projection` under a namespace.
+    pub fn projection(&self) -> String {
+        self.under("appeal/projection")
+    }
+
+    fn under(&self, name: &str) -> String {
         if self.namespace.is_empty() {
-            topic.name().to_owned()
+            name.to_owned()
         } else {
-            format!("{}/{}", self.namespace, topic.name())
+            format!("{}/{}", self.namespace, name)
         }
     }
 }
@@ -126,6 +137,8 @@ mod tests {
         let ns = Keys::new("/bot1/").unwrap();
         assert_eq!(ns.key(Topic::Scan), "bot1/scan");
         assert_eq!(Keys::new("a/b").unwrap().key(Topic::Tf), "a/b/tf");
+        assert_eq!(plain.projection(), "appeal/projection");
+        assert_eq!(ns.projection(), "bot1/appeal/projection");
         for t in Topic::ALL {
             assert!(zenoh::key_expr::KeyExpr::try_from(ns.key(t)).is_ok());
         }

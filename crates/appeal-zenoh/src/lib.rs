@@ -11,6 +11,9 @@
 //! * [`ZenohRobot`] implements [`appeal_core::Robot`] on those topics.
 //! * [`server`] serves any [`appeal_core::Robot`] (the simulator) as a ROS 2-style robot: real
 //!   time, faster (`speed`), or lock-step, with a cmd_vel watchdog.
+//! * [`projection`] answers plan projection requests for an execution layer elsewhere
+//!   (`appeal projection serve`), and is that execution layer's [`RemoteProjector`], falling back
+//!   to the local search when no answer comes in time.
 //!
 //! # Decisions
 //! * **Sync over async.** `Robot` is synchronous; zenoh 1.x runs its own runtime and offers a
@@ -27,15 +30,19 @@
 //!   its bumper itself; the execution layer sees it stop.
 
 pub mod keys;
+pub mod projection;
 pub mod robot;
 pub mod server;
 pub mod session;
 pub mod wire;
 
 pub use keys::{Keys, Topic};
+pub use projection::{ProjectionService, RemoteProjector, serve_projection};
 pub use robot::{RobotError, RobotOptions, TimeSource, ZenohRobot};
 pub use server::{Pace, ServerOptions, ServerReport, serve};
 pub use session::{Mode, SessionOptions};
+/// The session type callers hand to [`ZenohRobot`] and [`RemoteProjector`].
+pub use zenoh::Session;
 
 use std::path::PathBuf;
 use thiserror::Error;

@@ -24,11 +24,14 @@
 //! [`ProjectionPolicy`] is the expansion policy built on it, synchronous (deterministic: the
 //! search runs when MDPgoto is expanded) or asynchronous (a worker thread projects from the
 //! predicted end of the running ApproachPoint while the robot drives, and the control loop never
-//! waits for it).
+//! waits for it). Synchronous searches go through a [`Projector`]: in this process by default,
+//! or a remote service (appeal-zenoh) with the local search as its fallback.
 
+mod backend;
 mod policy;
 mod search;
 mod worker;
 
+pub use backend::{LocalProjector, Projected, ProjectedBy, Projector};
 pub use policy::{ProjectionMode, ProjectionPolicy};
 pub use search::{ProjectionConfig, ProjectionProblem, ProjectionResult, project};

@@ -1,6 +1,7 @@
 //! PROJ and PROJ(k) as an expansion policy.
 
-use super::search::{ProjectionConfig, ProjectionProblem, ProjectionResult, project};
+use super::backend::{LocalProjector, ProjectedBy, Projector};
+use super::search::{ProjectionConfig, ProjectionProblem, ProjectionResult};
 use super::worker::{Request, Worker};
 use crate::cost_model::CostModel;
 use crate::expansion::{Choice, ExpansionPolicy, PolicyStats, ProjectionSummary, Situation};
@@ -29,6 +30,8 @@ pub struct ProjectionPolicy {
     model: Arc<dyn CostModel>,
     config: ProjectionConfig,
     worker: Option<Worker>,
+    /// Where synchronous searches run.
+    projector: Box<dyn Projector>,
     /// The request whose answer the next decision may use.
     pending: Option<u64>,
     next_id: u64,
@@ -53,10 +56,18 @@ impl ProjectionPolicy {
             model,
             config,
             worker,
+            projector: Box::new(LocalProjector),
             pending: None,
             next_id: 0,
             stats: PolicyStats::default(),
         })
+    }
+
+    /// Runs the synchronous searches through `projector` (e.g. a remote service) instead of in
+    /// this process.
+    pub fn with_projector(mut self, projector: Box<dyn Projector>) -> Self {
+        self.projector = projector;
+        self
     }
 
     fn summary(result: &ProjectionResult, micros: u64) -> ProjectionSummary {
@@ -86,7 +97,13 @@ impl ProjectionPolicy {
             theta0: s.pose.theta,
             config: self.config,
         };
-        let result = project(&problem);
+        let answer = self.projector.project(&problem);
+        match answer.by {
+            ProjectedBy::Local => {}
+            ProjectedBy::Remote => self.stats.remote += 1,
+            ProjectedBy::Fallback => self.stats.fallback += 1,
+        }
+        let result = answer.result;
         let micros = started.elapsed().as_micros() as u64;
         self.stats.searches += 1;
         self.stats.micros.push(micros);
