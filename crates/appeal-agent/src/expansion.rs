@@ -119,6 +119,12 @@ pub struct PolicyStats {
     /// Running ApproachPoints replaced by a better plan a background answer found.
     #[serde(default)]
     pub swaps: u64,
+    /// Remote projection: searches answered by the remote service, and searches run here
+    /// because it did not answer in time.
+    #[serde(default)]
+    pub remote: u64,
+    #[serde(default)]
+    pub fallback: u64,
 }
 
 impl PolicyStats {

@@ -26,11 +26,16 @@
 //! drives — deterministic in robot time (background) or on a worker thread (asynchronous) — with
 //! the running ApproachPoint swapped for a better one when the answer finds it. [`answer`] is the
 //! one search call of a decision, where another backend (a remote service) plugs in.
+//!
+//! Synchronous searches go through a [`Projector`]: in this process by default, or a remote
+//! service (appeal-zenoh) with the local search as its fallback.
 
+mod backend;
 mod policy;
 mod search;
 mod worker;
 
+pub use backend::{LocalProjector, Projected, ProjectedBy, Projector};
 pub use policy::{ProjectionMode, ProjectionPolicy};
 pub use search::{
     ProjectionAnswer, ProjectionConfig, ProjectionProblem, ProjectionResult, SECONDS_PER_NODE,

@@ -14,6 +14,7 @@
 //! [`ProjectionConfig::swap_gain`] over keeping the running step, the running ApproachPoint is
 //! swapped for that expansion, expanded from where the robot is by then.
 
+use super::backend::{LocalProjector, ProjectedBy, Projector};
 use super::search::{
     ProjectionAnswer, ProjectionConfig, ProjectionProblem, ProjectionResult, answer,
 };
@@ -75,6 +76,8 @@ pub struct ProjectionPolicy {
     stub: Option<Stub>,
     /// The expansion a swap asked for, for the decision that comes right after it.
     forced: Option<(Vec2, usize, ProjectionSummary)>,
+    /// Where synchronous searches run.
+    projector: Box<dyn Projector>,
     next_id: u64,
     stats: PolicyStats,
 }
@@ -101,9 +104,17 @@ impl ProjectionPolicy {
             job: None,
             stub: None,
             forced: None,
+            projector: Box::new(LocalProjector),
             next_id: 0,
             stats: PolicyStats::default(),
         })
+    }
+
+    /// Runs the synchronous searches through `projector` (e.g. a remote service) instead of in
+    /// this process.
+    pub fn with_projector(mut self, projector: Box<dyn Projector>) -> Self {
+        self.projector = projector;
+        self
     }
 
     fn summary(result: &ProjectionResult, micros: u64, charged: f64) -> ProjectionSummary {
@@ -138,7 +149,28 @@ impl ProjectionPolicy {
     /// Synchronous: search now; the robot stands still for its cost.
     fn choose_now(&mut self, s: &Situation<'_>) -> Choice {
         let started = Instant::now();
-        let found = answer(&self.problem(s), None);
+        // Built field by field (not `self.problem`): the projector is borrowed mutably beside it.
+        let problem = ProjectionProblem {
+            world: s.world,
+            model: &*self.model,
+            path: s.path,
+            goal: s.goal,
+            s0: 0.0,
+            theta0: s.pose.theta,
+            config: self.config,
+        };
+        let projected = self.projector.project(&problem);
+        match projected.by {
+            ProjectedBy::Local => {}
+            ProjectedBy::Remote => self.stats.remote += 1,
+            ProjectedBy::Fallback => self.stats.fallback += 1,
+        }
+        // The same answer `answer(problem, None)` gives: nothing is kept, so no keep cost.
+        let found = ProjectionAnswer {
+            nodes: projected.result.as_ref().map_or(0, |r| r.nodes),
+            best: projected.result,
+            keep_total: None,
+        };
         let micros = started.elapsed().as_micros() as u64;
         self.stats.searches += 1;
         self.stats.micros.push(micros);
