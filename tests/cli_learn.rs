@@ -249,7 +249,9 @@ fn learn_holds_out_whole_episodes_and_reports_the_row_split_beside() {
 /// `appeal collect`'s layout with tasks: Episode, Task, features, Duration; y = 2a + b plus a
 /// skewed noise (−ln u) from a fixed LCG, so intervals have something to cover.
 fn write_noisy_tasks(path: &Path, seed: u64) {
-    let mut state = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+    let mut state = seed
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
     let mut uniform = || {
         state = state
             .wrapping_mul(6364136223846793005)
@@ -290,10 +292,16 @@ fn learn_calibrates_intervals_and_model_eval_reports_their_coverage() {
     ]);
     let (out, err) = text(&o);
     assert!(o.status.success(), "{err}");
-    assert!(out.contains("prediction intervals (split conformal)"), "{out}");
+    assert!(
+        out.contains("prediction intervals (split conformal)"),
+        "{out}"
+    );
     assert!(out.contains("per task"), "{out}");
     let model = std::fs::read_to_string(&m).unwrap();
-    assert!(model.contains("\"intervals\"") && !model.contains("\"Task\""), "{model}");
+    assert!(
+        model.contains("\"intervals\"") && !model.contains("\"Task\""),
+        "{model}"
+    );
 
     let png = dir.path().join("rel.png");
     let eval = |extra: &[&str]| {
@@ -309,7 +317,10 @@ fn learn_calibrates_intervals_and_model_eval_reports_their_coverage() {
     let o = eval(&["--reliability", png.to_str().unwrap()]);
     let (out, err) = text(&o);
     assert!(o.status.success(), "{err}");
-    assert!(out.contains("80 % covers") && out.contains("80 % width, s"), "{out}");
+    assert!(
+        out.contains("80 % covers") && out.contains("80 % width, s"),
+        "{out}"
+    );
     // The 80 % column of a row: the header's position of "80 % covers" among the columns.
     let header: Vec<&str> = out
         .lines()
@@ -338,23 +349,41 @@ fn learn_calibrates_intervals_and_model_eval_reports_their_coverage() {
     let o = eval(&["--reliability", png.to_str().unwrap()]);
     assert!(!o.status.success());
     assert!(text(&o).1.contains("already exists"), "{}", text(&o).1);
-    assert!(eval(&["--reliability", png.to_str().unwrap(), "--force"]).status.success());
+    assert!(
+        eval(&["--reliability", png.to_str().unwrap(), "--force"])
+            .status
+            .success()
+    );
 
     // A model file from before intervals: loads, evaluates, claims none.
     let mut v: serde_json::Value = serde_json::from_str(&model).unwrap();
     v.as_object_mut().unwrap().remove("intervals");
     let old = dir.path().join("old.json");
     std::fs::write(&old, v.to_string()).unwrap();
-    let o = appeal(&["model", "eval", old.to_str().unwrap(), fresh.to_str().unwrap()]);
+    let o = appeal(&[
+        "model",
+        "eval",
+        old.to_str().unwrap(),
+        fresh.to_str().unwrap(),
+    ]);
     let (out, err) = text(&o);
     assert!(o.status.success(), "{err}");
     assert!(out.contains("no prediction intervals"), "{out}");
     // Bad interval data is refused naming the file and the field.
-    v["intervals"] = serde_json::from_str::<serde_json::Value>(&model).unwrap()["intervals"].clone();
+    v["intervals"] =
+        serde_json::from_str::<serde_json::Value>(&model).unwrap()["intervals"].clone();
     v["intervals"]["step"]["levels"][0] = serde_json::json!(-1);
     std::fs::write(&old, v.to_string()).unwrap();
-    let o = appeal(&["model", "eval", old.to_str().unwrap(), fresh.to_str().unwrap()]);
+    let o = appeal(&[
+        "model",
+        "eval",
+        old.to_str().unwrap(),
+        fresh.to_str().unwrap(),
+    ]);
     let err = text(&o).1;
     assert!(!o.status.success());
-    assert!(err.contains("old.json") && err.contains("intervals.step.levels[0]"), "{err}");
+    assert!(
+        err.contains("old.json") && err.contains("intervals.step.levels[0]"),
+        "{err}"
+    );
 }

@@ -28,7 +28,10 @@ fn decisions(dir: &std::path::Path) -> (serde_json::Value, String) {
     ] {
         p.remove(k);
     }
-    (s, std::fs::read_to_string(dir.join("approach_points.jsonl")).unwrap())
+    (
+        s,
+        std::fs::read_to_string(dir.join("approach_points.jsonl")).unwrap(),
+    )
 }
 
 #[test]
@@ -88,7 +91,11 @@ fn remote_projection_gives_the_local_run_and_falls_back_without_a_server() {
     let s = summary(&remote)["projection"].clone();
     let searches = s["searches"].as_u64().unwrap();
     assert!(searches >= 2, "{s}");
-    assert_eq!((s["remote"].as_u64(), s["fallback"].as_u64()), (Some(searches), Some(0)), "{s}");
+    assert_eq!(
+        (s["remote"].as_u64(), s["fallback"].as_u64()),
+        (Some(searches), Some(0)),
+        "{s}"
+    );
     assert_eq!(decisions(&local), decisions(&remote));
 
     // The server goes: every decision is projected here, and the run is the same.
@@ -99,7 +106,10 @@ fn remote_projection_gives_the_local_run_and_falls_back_without_a_server() {
     assert!(sent.success());
     let end = Instant::now() + Duration::from_secs(20);
     while server.try_wait().unwrap().is_none() {
-        assert!(Instant::now() < end, "the projection server did not stop on SIGTERM");
+        assert!(
+            Instant::now() < end,
+            "the projection server did not stop on SIGTERM"
+        );
         std::thread::sleep(Duration::from_millis(50));
     }
     let report: Vec<String> = lines.map_while(Result::ok).collect();
@@ -112,19 +122,17 @@ fn remote_projection_gives_the_local_run_and_falls_back_without_a_server() {
     let timeout = ["--projection-timeout", "100"];
     let (alone, text) = run("alone", &[&remote_args[..], &timeout[..]].concat());
     let s = summary(&alone)["projection"].clone();
-    assert_eq!((s["remote"].as_u64(), s["fallback"].as_u64()), (Some(0), Some(searches)), "{s}");
+    assert_eq!(
+        (s["remote"].as_u64(), s["fallback"].as_u64()),
+        (Some(0), Some(searches)),
+        "{s}"
+    );
     assert!(text.contains("no projection server answered"), "{text}");
     assert_eq!(decisions(&local), decisions(&alone));
 
     // Only the projecting policies project.
     let o = dir.path().join("default");
-    let out = appeal(&[
-        "run",
-        "--projection",
-        "remote",
-        "-o",
-        o.to_str().unwrap(),
-    ]);
+    let out = appeal(&["run", "--projection", "remote", "-o", o.to_str().unwrap()]);
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("--policy proj"), "{err}");

@@ -154,6 +154,7 @@ pub fn run(args: DriveArgs) -> anyhow::Result<()> {
                     policy: "none (SetTarget only)".to_owned(),
                     sequence: Vec::new(),
                     asynchronous: false,
+                    faults: Vec::new(),
                 },
                 grid: grid.clone(),
                 goals,

@@ -15,17 +15,8 @@ pub fn load_model(path: &Path) -> anyhow::Result<Arc<dyn CostModel>> {
     Ok(Arc::new(model))
 }
 
-pub fn build(
-    spec: &PolicySpec,
-    model: Option<&Path>,
-    scenario: &Scenario,
-    seed: u64,
-    mode: ProjectionMode,
-) -> anyhow::Result<Box<dyn ExpansionPolicy>> {
-    build_with(spec, model, scenario, seed, mode, None)
-}
-
-/// [`build`] with the projection searches run by `projector` (`run --projection remote`).
+/// The policy named `spec` (its model loaded from `model` when it needs one), its projection
+/// searches run by `projector` when given (`run --projection remote`), else in this process.
 pub fn build_with(
     spec: &PolicySpec,
     model: Option<&Path>,

@@ -182,7 +182,10 @@ pub fn record_failures(
     dir: &Path,
     office: impl Fn(u64) -> anyhow::Result<Scenario>,
     model: &Option<Arc<dyn CostModel>>,
-    faults: Option<(&appeal_lab::faults::FaultsFile, appeal_lab::faults::FaultMix)>,
+    faults: Option<(
+        &appeal_lab::faults::FaultsFile,
+        appeal_lab::faults::FaultMix,
+    )>,
 ) -> anyhow::Result<()> {
     let model_text = read_model(args.model.as_deref().filter(|_| args.policy.needs_model()))?;
     let mut own_map = None;

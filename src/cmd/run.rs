@@ -5,20 +5,20 @@ use super::common::{
 };
 use super::zenoh_args::{DEFAULT_ENDPOINT, PROJECTION_ENDPOINT, ZenohArgs, interrupt_flag};
 use anyhow::Context;
-use appeal_zenoh::RemoteProjector;
-use appeal_zenoh::projection::fingerprint;
-use std::sync::{Arc, Mutex};
-use std::time::Duration;
 use appeal_agent::{PolicySpec, PolicyStats, ProjectionMode, TaskReport};
 use appeal_lab::faults::{FaultsFile, schedule};
 use appeal_lab::mission::localizer_seed;
 use appeal_lab::pictures::save_mission_picture;
 use appeal_lab::{MissionOptions, drive_mission_observed, run_mission_observed};
+use appeal_zenoh::RemoteProjector;
+use appeal_zenoh::projection::fingerprint;
 use appeal_zenoh::{RobotOptions, ZenohRobot};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 use std::io::Write;
 use std::path::PathBuf;
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
 
 /// Execute a sequence of navigation tasks in the simulator and report how it went.
 ///
@@ -200,10 +200,12 @@ fn remote_projector(
         );
     }
     let Some(model) = &args.model else {
-        anyhow::bail!("{} needs a learned cost model: pass --model MODEL.json", args.policy);
+        anyhow::bail!(
+            "{} needs a learned cost model: pass --model MODEL.json",
+            args.policy
+        );
     };
-    let bytes =
-        std::fs::read(model).with_context(|| format!("cannot read {}", model.display()))?;
+    let bytes = std::fs::read(model).with_context(|| format!("cannot read {}", model.display()))?;
     let projector = RemoteProjector::new(
         session,
         &args.zenoh.keys()?,
@@ -314,22 +316,20 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     let seed = args.seed.seed;
     let options = MissionOptions::default();
     let result = match args.robot {
-        RobotKind::Sim => {
-            run_mission_observed(
-                &scenario,
-                &sequence,
-                policy,
-                seed,
-                &options,
-                faults,
-                on_task,
-                |robot, step| {
-                    if let Some(r) = &mut recorder {
-                        r.step(Some(robot.true_pose()), step);
-                    }
-                },
-            )?
-        }
+        RobotKind::Sim => run_mission_observed(
+            &scenario,
+            &sequence,
+            policy,
+            seed,
+            &options,
+            faults,
+            on_task,
+            |robot, step| {
+                if let Some(r) = &mut recorder {
+                    r.step(Some(robot.true_pose()), step);
+                }
+            },
+        )?,
         RobotKind::Zenoh => {
             if !(args.robot_timeout.is_finite() && args.robot_timeout > 0.0) {
                 anyhow::bail!("--robot-timeout must be a positive number of seconds");

@@ -359,8 +359,7 @@ impl Executive {
                 let here = self.pose.position();
                 if let Ok(path) = a.route.nav_policy.path_from(here) {
                     let config = self.world.config();
-                    let fresh =
-                        config.task_time_base + config.task_time_per_metre * path.length();
+                    let fresh = config.task_time_base + config.task_time_per_metre * path.length();
                     let fresh = self.now + Duration::from_secs_f64(fresh);
                     a.deadline = a.deadline.max(fresh.min(cap));
                 }

@@ -138,7 +138,9 @@ pub fn eta_coverage(tree: &ModelTree, etas: &[TaskEta]) -> Option<CoverageReport
         .map(|&level| {
             let (mut inside, mut width) = (0usize, 0.0);
             for e in &done {
-                let [lo, hi] = tree.task_interval(e.eta, level).expect("a calibrated level");
+                let [lo, hi] = tree
+                    .task_interval(e.eta, level)
+                    .expect("a calibrated level");
                 inside += usize::from(lo <= e.seconds && e.seconds <= hi);
                 width += hi - lo;
             }
@@ -193,7 +195,10 @@ mod tests {
         let h = table_header(&levels, "s");
         assert_eq!(h[2..5], ["50 % covers", "80 % covers", "95 % covers"]);
         let rows = table_rows(&s, &levels);
-        assert_eq!(rows[0], ["steps", "100", "49.0 %", "81.2 %", "95.0 %", "8.00"]);
+        assert_eq!(
+            rows[0],
+            ["steps", "100", "49.0 %", "81.2 %", "95.0 %", "8.00"]
+        );
         assert_eq!(rows[1][4], "—");
         let text = table_text(&h, &rows);
         assert_eq!(text.lines().count(), 3);

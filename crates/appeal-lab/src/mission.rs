@@ -76,7 +76,7 @@ impl Default for MissionOptions {
 }
 
 /// One point of the true trajectory.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TrajectoryPoint {
     pub t: f64,
     pub truth: Pose2,

@@ -22,7 +22,7 @@ fn mission(agent: AgentConfig, sequence: &[&str], seed: u64, fault: Fault) -> Mi
     run_mission_with_faults(
         &scenario,
         &order,
-        Box::new(DefaultPolicy),
+        Box::new(DefaultPolicy::new(scenario.world.config().default_index())),
         seed,
         &options,
         vec![fault],

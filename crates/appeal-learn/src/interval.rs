@@ -267,7 +267,13 @@ impl ModelTree {
                     threshold,
                     left,
                     right,
-                } => i = if x[*feature] <= *threshold { *left } else { *right },
+                } => {
+                    i = if x[*feature] <= *threshold {
+                        *left
+                    } else {
+                        *right
+                    }
+                }
                 Node::Leaf { rmse, .. } => break *rmse,
             }
         };

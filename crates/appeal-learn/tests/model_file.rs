@@ -64,7 +64,10 @@ fn intervals_round_trip_and_bad_ones_are_refused() {
     let mut bad = v.clone();
     bad["intervals"]["step"]["levels"][0] = serde_json::json!(1.5);
     let e = err(&bad.to_string());
-    assert!(e.contains("m.json") && e.contains("intervals.step.levels[0]"), "{e}");
+    assert!(
+        e.contains("m.json") && e.contains("intervals.step.levels[0]"),
+        "{e}"
+    );
     let mut bad = v.clone();
     bad["intervals"]["task"]["upper"][1] = serde_json::json!(-1e9);
     let e = err(&bad.to_string());

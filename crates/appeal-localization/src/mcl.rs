@@ -390,7 +390,11 @@ impl MonteCarloLocalizer {
             all += 1;
             on += usize::from(field.log_p_at(g.x + c * x - s * y, g.y + s * x + c * y) >= near);
         }
-        if all == 0 { 1.0 } else { on as f64 / all as f64 }
+        if all == 0 {
+            1.0
+        } else {
+            on as f64 / all as f64
+        }
     }
 
     /// Lost: a uniform cloud over the free space (tempered as after a global start) with the old

@@ -50,7 +50,10 @@ impl Path {
         if points.is_empty() {
             return Err(PathPartsError::NoPoints);
         }
-        if let Some(i) = points.iter().position(|p| !(p.x.is_finite() && p.y.is_finite())) {
+        if let Some(i) = points
+            .iter()
+            .position(|p| !(p.x.is_finite() && p.y.is_finite()))
+        {
             return Err(PathPartsError::NonFinitePoint(i));
         }
         if cells.len() != cell_arc_lengths.len() {
@@ -60,7 +63,8 @@ impl Path {
             });
         }
         if let Some(i) = (0..cell_arc_lengths.len()).find(|&i| {
-            !cell_arc_lengths[i].is_finite() || (i > 0 && cell_arc_lengths[i] < cell_arc_lengths[i - 1])
+            !cell_arc_lengths[i].is_finite()
+                || (i > 0 && cell_arc_lengths[i] < cell_arc_lengths[i - 1])
         }) {
             return Err(PathPartsError::CellArcLength(i));
         }

@@ -178,9 +178,7 @@ pub fn reliability_chart(
             ))
             .map_err(err)?
             .label("perfect calibration")
-            .legend(|(x, y)| {
-                PathElement::new([(x, y), (x + 20, y)], RGBColor(150, 150, 150))
-            });
+            .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], RGBColor(150, 150, 150)));
         for (i, (name, points)) in series.iter().enumerate() {
             let c = palette::SERIES[i % palette::SERIES.len()].plotters();
             chart

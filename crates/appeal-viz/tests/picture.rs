@@ -4,8 +4,7 @@ use appeal_core::{Pose2, Vec2};
 use appeal_map::{Cell, Occupancy, OccupancyGrid, Segmentation, SegmentationConfig};
 use appeal_viz::{
     Bar, Colour, Corner, LegendEntry, MapPicture, Scale, Stroke, VizError, bar_chart_with_errors,
-    reliability_chart,
-    occupancy_layer,
+    occupancy_layer, reliability_chart,
 };
 
 fn room(w: usize, h: usize, origin: Pose2) -> OccupancyGrid {
@@ -183,7 +182,10 @@ fn empty_map_and_mismatched_layer_are_errors() {
 #[test]
 fn reliability_chart_draws_series_and_refuses_bad_coverage() {
     let s = vec![
-        ("per ApproachPoint".to_string(), vec![(0.5, 0.52), (0.8, 0.79), (0.95, 0.94)]),
+        (
+            "per ApproachPoint".to_string(),
+            vec![(0.5, 0.52), (0.8, 0.79), (0.95, 0.94)],
+        ),
         ("per task".to_string(), vec![(0.5, 0.4), (0.8, 0.7)]),
     ];
     let img = reliability_chart("calibration", &s, (700, 600)).unwrap();

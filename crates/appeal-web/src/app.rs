@@ -150,6 +150,8 @@ pub(crate) fn build<R: ServedRobot>(
                     policy: policy.clone(),
                     sequence: Vec::new(),
                     asynchronous: projection == ProjectionMode::Asynchronous,
+                    // The page injects no faults.
+                    faults: Vec::new(),
                 },
                 grid: world.grid().clone(),
                 goals: goals.clone(),

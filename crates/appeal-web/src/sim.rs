@@ -105,7 +105,10 @@ impl<R: Robot + Send + 'static> ServedRobot for Remote<R> {}
 
 /// A checked change for the simulation thread.
 pub(crate) enum Action {
-    Add { name: Option<String>, goal: Vec2 },
+    Add {
+        name: Option<String>,
+        goal: Vec2,
+    },
     Cancel(u64),
     Pause,
     Resume,

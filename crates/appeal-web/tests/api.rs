@@ -758,7 +758,11 @@ async fn reorder_puts_the_queue_in_projected_order_with_intervals() {
     o.paused = true;
     let server = serve(o).await;
     let r = post(server.addr(), "/api/command", r#"{"cmd": "reorder"}"#).await;
-    assert!(r.status >= 400 && r.message().contains("--model"), "{}", r.text());
+    assert!(
+        r.status >= 400 && r.message().contains("--model"),
+        "{}",
+        r.text()
+    );
     server.shutdown().await.unwrap();
 
     let mut o = floor_options();
@@ -773,7 +777,11 @@ async fn reorder_puts_the_queue_in_projected_order_with_intervals() {
         r#"{"x": 2.5, "y": 2.0, "name": "near"}"#,
         r#"{"goal": "B"}"#,
     ] {
-        ids.push(post(addr, "/api/tasks", body).await.json()["task"]["id"].as_u64().unwrap());
+        ids.push(
+            post(addr, "/api/tasks", body).await.json()["task"]["id"]
+                .as_u64()
+                .unwrap(),
+        );
     }
     let r = post(addr, "/api/command", r#"{"cmd": "reorder"}"#).await;
     assert_eq!(r.status, 200, "{}", r.text());
@@ -804,7 +812,9 @@ async fn reorder_puts_the_queue_in_projected_order_with_intervals() {
         assert!(p > 0.0 && lo <= p && p <= hi, "{t}");
     }
     // Again: already in the best order, so the same order.
-    let again = post(addr, "/api/command", r#"{"cmd": "reorder"}"#).await.json();
+    let again = post(addr, "/api/command", r#"{"cmd": "reorder"}"#)
+        .await
+        .json();
     assert_eq!(again["order"], serde_json::json!(order));
     server.shutdown().await.unwrap();
 }

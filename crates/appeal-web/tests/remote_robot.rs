@@ -85,14 +85,22 @@ async fn the_page_drives_a_robot_over_zenoh_to_its_goal() {
     assert!(done["people"].as_array().unwrap().is_empty());
     let e = &done["estimate"];
     let (ex, ey) = (e["x"].as_f64().unwrap(), e["y"].as_f64().unwrap());
-    assert!(((ex - 9.0).powi(2) + (ey - 2.0).powi(2)).sqrt() < 0.6, "{e}");
+    assert!(
+        ((ex - 9.0).powi(2) + (ey - 2.0).powi(2)).sqrt() < 0.6,
+        "{e}"
+    );
 
     // The robot goes away: the next task fails on the page with the reason, and nothing hangs.
     stop.store(true, Ordering::SeqCst);
     let (served, truth) = server.join().unwrap();
     assert!(served);
     // The simulator, on the other side, is where the estimate says.
-    assert!(truth.position().distance(Pose2::new(ex, ey, 0.0).position()) < 0.3);
+    assert!(
+        truth
+            .position()
+            .distance(Pose2::new(ex, ey, 0.0).position())
+            < 0.3
+    );
     let r = post(addr, "/api/tasks", r#"{"goal": "B"}"#).await;
     assert_eq!(r.status, 201, "{}", r.text());
     let failed = wait_for(addr, Duration::from_secs(30), "the robot's failure", |s| {

@@ -105,7 +105,10 @@ fn main() {
     let report = server.join().unwrap();
     let count = local_ms.len();
     let (lm, lp) = (quantile(&mut local_ms, 0.5), quantile(&mut local_ms, 0.99));
-    let (rm, rp) = (quantile(&mut remote_ms, 0.5), quantile(&mut remote_ms, 0.99));
+    let (rm, rp) = (
+        quantile(&mut remote_ms, 0.5),
+        quantile(&mut remote_ms, 0.99),
+    );
     println!(
         "{count} projections ({} problems × {rounds} rounds, {:.0} nodes each), {} answered by the server",
         paths.len(),

@@ -31,8 +31,8 @@ use appeal_map::Cell;
 use appeal_mdp::Path;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
-use std::sync::{Arc, Mutex};
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use thiserror::Error;
 use zenoh::query::{Querier, QueryTarget};
@@ -207,7 +207,10 @@ impl ProjectionService {
             ("config.heading_tolerance", c.heading_tolerance),
         ] {
             if !(v.is_finite() && v > 0.0) {
-                return Err(RequestError::Field(name, "must be a positive number".into()));
+                return Err(RequestError::Field(
+                    name,
+                    "must be a positive number".into(),
+                ));
             }
         }
         if c.max_nodes > MAX_NODES {
@@ -356,10 +359,7 @@ impl RemoteProjector {
             })?;
         let seen_by = Instant::now() + timeout;
         while Instant::now() < seen_by
-            && !querier
-                .matching_status()
-                .wait()
-                .is_ok_and(|m| m.matching())
+            && !querier.matching_status().wait().is_ok_and(|m| m.matching())
         {
             std::thread::sleep(Duration::from_millis(5));
         }
@@ -396,11 +396,11 @@ impl RemoteProjector {
         // Ok(None): the deadline passed; Err: every reply is in and none was good.
         match replies.recv_deadline(deadline) {
             Ok(Some(reply)) => match reply.into_result() {
-                Ok(sample) => serde_json::from_slice::<ProjectionAnswer>(
-                    &sample.payload().to_bytes(),
-                )
-                .map(|a| a.result)
-                .map_err(|e| RemoteError::BadAnswer(e.to_string())),
+                Ok(sample) => {
+                    serde_json::from_slice::<ProjectionAnswer>(&sample.payload().to_bytes())
+                        .map(|a| a.result)
+                        .map_err(|e| RemoteError::BadAnswer(e.to_string()))
+                }
                 Err(e) => Err(RemoteError::Refused(
                     String::from_utf8_lossy(&e.payload().to_bytes()).into_owned(),
                 )),

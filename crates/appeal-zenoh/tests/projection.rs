@@ -62,7 +62,10 @@ impl Server {
     /// Stops it (its queryable and session close) and says how many it answered and refused.
     fn stop(&mut self) -> (u64, u64) {
         self.stop.store(true, Ordering::SeqCst);
-        self.handle.take().map(|h| h.join().unwrap()).unwrap_or((0, 0))
+        self.handle
+            .take()
+            .map(|h| h.join().unwrap())
+            .unwrap_or((0, 0))
     }
 }
 
@@ -150,7 +153,10 @@ fn remote_equals_local_and_falls_back_when_the_server_goes() {
     let session = client(&ep);
     let all_remote = mission(
         &scenario,
-        policy(&scenario, Some(Box::new(remote(&session, &scenario, MODEL)))),
+        policy(
+            &scenario,
+            Some(Box::new(remote(&session, &scenario, MODEL))),
+        ),
         |_| {},
     );
     assert_same_mission(&local, &all_remote);
@@ -163,7 +169,10 @@ fn remote_equals_local_and_falls_back_when_the_server_goes() {
     let mut answered = None;
     let halfway = mission(
         &scenario,
-        policy(&scenario, Some(Box::new(remote(&session, &scenario, MODEL)))),
+        policy(
+            &scenario,
+            Some(Box::new(remote(&session, &scenario, MODEL))),
+        ),
         |t| {
             if t >= killed_at && answered.is_none() {
                 answered = Some(server.stop());
@@ -232,7 +241,10 @@ fn malformed_or_foreign_requests_get_error_replies_and_the_server_goes_on() {
     let mut bad = good.clone();
     bad.path.cells[3] = [1_000_000, 2];
     let err = ask(serde_json::to_vec(&bad).unwrap()).unwrap_err();
-    assert!(err.contains("path.cells") && err.contains("outside the map"), "{err}");
+    assert!(
+        err.contains("path.cells") && err.contains("outside the map"),
+        "{err}"
+    );
     let mut bad = good.clone();
     bad.s0 = f64::NAN; // written as null: not a number at all
     assert!(ask(serde_json::to_vec(&bad).unwrap()).is_err());
@@ -310,7 +322,11 @@ fn a_server_that_never_answers_costs_at_most_the_timeout() {
             Some(RemoteError::Timeout(timeout))
         );
     }
-    assert_eq!(held.lock().unwrap().len(), 2, "both queries reached the server");
+    assert_eq!(
+        held.lock().unwrap().len(),
+        2,
+        "both queries reached the server"
+    );
 }
 
 #[test]
@@ -328,7 +344,11 @@ fn fingerprints_tell_worlds_and_models_apart() {
         ..SimConfig::default()
     };
     let slow = Scenario::generated(3, slower, AgentConfig::default()).unwrap();
-    assert_ne!(w(&a.world), w(&slow.world), "the robot's limits shape the world's config");
+    assert_ne!(
+        w(&a.world),
+        w(&slow.world),
+        "the robot's limits shape the world's config"
+    );
     assert_ne!(fingerprint(b"{}"), fingerprint(b"{ }"));
     assert_eq!(fingerprint(b"").len(), 64);
 }

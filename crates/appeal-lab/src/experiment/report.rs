@@ -378,7 +378,10 @@ fn pictures(result: &ExperimentResult, dir: &Path) -> Result<(), ReportError> {
         write(
             &reliability,
             reliability_png(
-                &format!("{}: coverage of the predicted-time intervals", result.config.name),
+                &format!(
+                    "{}: coverage of the predicted-time intervals",
+                    result.config.name
+                ),
                 &series,
             )?,
         )?;
@@ -612,7 +615,10 @@ fn blocks(result: &ExperimentResult) -> Vec<Block> {
 
 /// The calibration table of the predicted times' intervals, and the reliability plot.
 fn uncertainty(result: &ExperimentResult, b: &mut Vec<Block>) {
-    b.push(Block::Heading(2, "Predicted times and their uncertainty".into()));
+    b.push(Block::Heading(
+        2,
+        "Predicted times and their uncertainty".into(),
+    ));
     let Some(iv) = result.model.tree.intervals() else {
         b.push(Block::Para(
             "The model has no calibrated intervals (a model file from before them): no interval \
