@@ -73,9 +73,15 @@ fn failed_tasks_come_first_and_withhold_the_comparison() {
         "{stdout}"
     );
     assert!(!out.join("pvalues.csv").exists());
+    // Which method fails more depends on how each meets the crowd; one of them does.
     let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    let summary: serde_json::Value = serde_json::from_str(&summary).unwrap();
+    let withheld = summary["comparison"]["withheld"].as_str().unwrap_or_default();
     assert!(
-        summary.contains("\"withheld\": \"DEFAULT failed"),
+        ["DEFAULT failed", "PROJ failed"]
+            .iter()
+            .any(|m| withheld.starts_with(m))
+            && withheld.contains("max_failure_rate"),
         "{summary}"
     );
 }

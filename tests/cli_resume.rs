@@ -116,7 +116,10 @@ fn killed_and_resumed_runs_write_the_uninterrupted_report() {
             break;
         }
         child.kill().unwrap(); // SIGKILL
-        child.wait().unwrap();
+        if child.wait().unwrap().success() {
+            // It finished between the check above and the kill.
+            break;
+        }
         kills += 1;
     }
     // The kills left finished units behind, which the last run must not drive again.
@@ -125,7 +128,9 @@ fn killed_and_resumed_runs_write_the_uninterrupted_report() {
         "only {kills} runs were killed before they finished"
     );
     let args = ["experiment", file, "-o", out_s, "--resume"];
-    finish(spawn(&args));
+    if manifest.exists() {
+        finish(spawn(&args));
+    }
     assert_same_files(reference, &out);
     // Done: the checkpoints are gone, and another --resume is refused.
     let o = spawn(&args).wait_with_output().unwrap();
