@@ -76,7 +76,9 @@ fn failed_tasks_come_first_and_withhold_the_comparison() {
     // Which method fails more depends on how each meets the crowd; one of them does.
     let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
     let summary: serde_json::Value = serde_json::from_str(&summary).unwrap();
-    let withheld = summary["comparison"]["withheld"].as_str().unwrap_or_default();
+    let withheld = summary["comparison"]["withheld"]
+        .as_str()
+        .unwrap_or_default();
     assert!(
         ["DEFAULT failed", "PROJ failed"]
             .iter()

@@ -261,8 +261,16 @@ fn print_summary(r: &ExperimentResult) {
             r.model.tree.n_leaves()
         );
     }
+    // As wide as the longest method name (PROJ(1)-ASYNC), so the columns stay aligned.
+    let w = r
+        .summaries
+        .iter()
+        .map(|s| s.method.to_string().chars().count())
+        .max()
+        .unwrap_or(0)
+        .max(10);
     println!(
-        "\n{:<10} {:>18} {:>12} {:>26} {:>7}",
+        "\n{:<w$} {:>18} {:>12} {:>26} {:>7}",
         "method", "tour time, s", "task, s", "faster than first", "failed"
     );
     for s in &r.summaries {
@@ -272,7 +280,7 @@ fn print_summary(r: &ExperimentResult) {
             (None, None) => "—".to_owned(),
         };
         println!(
-            "{:<10} {:>11.1} ± {:<5.1} {:>12.2} {:>26} {:>7}",
+            "{:<w$} {:>11.1} ± {:<5.1} {:>12.2} {:>26} {:>7}",
             s.method.to_string(),
             s.mean_total,
             s.sd_total,

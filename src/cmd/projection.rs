@@ -80,7 +80,7 @@ fn serve(args: ProjectionServeArgs) -> anyhow::Result<()> {
     let service = ProjectionService::new(world, model, fingerprint(&bytes));
     let session = args.zenoh.session(Some(PROJECTION_ENDPOINT), None).open()?;
     let keys = args.zenoh.keys()?;
-    let stop = interrupt_flag()?;
+    let stop = interrupt_flag("the projection server")?;
     eprintln!(
         "serving projection on `{}` with {} (Ctrl-C stops)",
         keys.projection(),

@@ -110,7 +110,7 @@ fn serve_robot(args: RobotServeArgs) -> anyhow::Result<()> {
     let keys = args.zenoh.keys()?;
     let session_options = args.zenoh.session(Some(DEFAULT_ENDPOINT), None);
     let session = session_options.open().context("zenoh")?;
-    let stop = interrupt_flag()?;
+    let stop = interrupt_flag("the robot")?;
     let mode = if args.lockstep {
         "lock-step".to_owned()
     } else {

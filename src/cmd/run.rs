@@ -341,7 +341,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
                 ..RobotOptions::default()
             };
             let mut robot = ZenohRobot::connect(session, args.zenoh.keys()?, robot_options)?
-                .with_interrupt(interrupt_flag()?);
+                .with_interrupt(interrupt_flag("the robot")?);
             // The execution layer is told where the robot stands, as a real robot's initial pose.
             let start = scenario.start_pose(sequence[0], sequence[1]);
             let exec = scenario.executive(start, policy, localizer_seed(seed))?;

@@ -222,7 +222,7 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
             };
             Some(
                 ZenohRobot::connect(session, args.zenoh.keys()?, robot_options)?
-                    .with_interrupt(interrupt_flag()?),
+                    .with_interrupt(interrupt_flag("the robot")?),
             )
         }
     };

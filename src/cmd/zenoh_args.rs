@@ -69,8 +69,9 @@ pub const DEFAULT_ENDPOINT: &str = "tcp/127.0.0.1:7447";
 /// The default endpoint of `appeal projection serve` (the next port, loopback only).
 pub const PROJECTION_ENDPOINT: &str = "tcp/127.0.0.1:7448";
 
-/// A flag set on Ctrl-C (SIGINT) or SIGTERM; a second Ctrl-C exits at once.
-pub fn interrupt_flag() -> anyhow::Result<Arc<AtomicBool>> {
+/// A flag set on Ctrl-C (SIGINT) or SIGTERM, saying `interrupted: stopping {what}`; a second
+/// Ctrl-C exits at once.
+pub fn interrupt_flag(what: &'static str) -> anyhow::Result<Arc<AtomicBool>> {
     let flag = Arc::new(AtomicBool::new(false));
     let set = Arc::clone(&flag);
     let rt = tokio::runtime::Builder::new_current_thread()
@@ -98,7 +99,7 @@ pub fn interrupt_flag() -> anyhow::Result<Arc<AtomicBool>> {
                         eprintln!("interrupted again: exiting");
                         std::process::exit(130);
                     }
-                    eprintln!("interrupted: stopping the robot");
+                    eprintln!("interrupted: stopping {what}");
                 }
             });
         })

@@ -110,7 +110,7 @@ fn main() {
         quantile(&mut remote_ms, 0.99),
     );
     println!(
-        "{count} projections ({} problems × {rounds} rounds, {:.0} nodes each), {} answered by the server",
+        "{count} projections timed ({} problems × {rounds} rounds, {:.0} nodes each); the server answered {} (round 0 warms up, untimed)",
         paths.len(),
         nodes as f64 / count as f64,
         report.answered
