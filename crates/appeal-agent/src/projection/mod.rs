@@ -24,11 +24,10 @@
 //! [`ProjectionPolicy`] is the expansion policy built on it: synchronous (the search runs when
 //! MDPgoto is expanded and the robot stands still for its robot-time cost), or while the robot
 //! drives — deterministic in robot time (background) or on a worker thread (asynchronous) — with
-//! the running ApproachPoint swapped for a better one when the answer finds it. [`answer`] is the
-//! one search call of a decision, where another backend (a remote service) plugs in.
-//!
-//! Synchronous searches go through a [`Projector`]: in this process by default, or a remote
-//! service (appeal-zenoh) with the local search as its fallback.
+//! the running ApproachPoint swapped for a better one when the answer finds it: [`answer`] is
+//! their search call (the best plan and the cost of keeping the running step). Synchronous
+//! searches go through a [`Projector`]: in this process by default, or a remote service
+//! (appeal-zenoh) with the local search as its fallback.
 
 mod backend;
 mod policy;

@@ -307,8 +307,8 @@ impl ProjectionAnswer {
 }
 
 /// The one projection call of a decision: [`project`] from the state, and, when `keep` is given
-/// and differs from the best first step, the cost of keeping it. A remote or other backend
-/// substitutes this function.
+/// and differs from the best first step, the cost of keeping it. The background modes' search
+/// call; synchronous PROJ asks its `Projector` for `project` alone (nothing to keep).
 pub fn answer(problem: &ProjectionProblem<'_>, keep: Option<usize>) -> ProjectionAnswer {
     let best = project(problem);
     let mut nodes = best.as_ref().map_or(0, |b| b.nodes);
