@@ -52,15 +52,17 @@ fn stress_on_a_map_spreads_goals_and_reports_every_task() {
     assert_eq!(std::fs::read(out_dir.join("goals.yaml")).unwrap(), before);
 }
 
-#[test]
-fn a_failed_task_comes_with_its_command_and_picture() {
-    let dir = tempfile::tempdir().unwrap();
-    let map = write_map(dir.path());
-    // Tasks given a second and a centimetre per metre of path: they time out.
-    let agent = dir.path().join("agent.toml");
+/// Two tasks on the two-room map given a second and a centimetre per metre of path: both time
+/// out. Returns the run's output and its output folder.
+fn timing_out_stress(
+    dir: &std::path::Path,
+    extra: &[&str],
+) -> (std::process::Output, std::path::PathBuf) {
+    let map = write_map(dir);
+    let agent = dir.join("agent.toml");
     std::fs::write(&agent, "task_time_base = 1.0\ntask_time_per_metre = 0.01\n").unwrap();
-    let out_dir = dir.path().join("out");
-    let out = appeal(&[
+    let out_dir = dir.join("out");
+    let mut args = vec![
         "stress",
         map.to_str().unwrap(),
         "--config",
@@ -75,7 +77,42 @@ fn a_failed_task_comes_with_its_command_and_picture() {
         "default",
         "-o",
         out_dir.to_str().unwrap(),
-    ]);
+    ];
+    args.extend_from_slice(extra);
+    (appeal(&args), out_dir)
+}
+
+#[test]
+fn recordings_stop_at_the_limit_and_the_rest_are_said() {
+    let dir = tempfile::tempdir().unwrap();
+    let (out, out_dir) = timing_out_stress(dir.path(), &["--record-limit", "1"]);
+    assert!(out.status.success(), "{}", text(&out));
+    let report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out_dir.join("stress.json")).unwrap()).unwrap();
+    let failures = report["failures"].as_array().unwrap().len();
+    assert!(failures >= 2, "{}", text(&out));
+    let recorded = std::fs::read_dir(out_dir.join("failures"))
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .path()
+                .extension()
+                .is_some_and(|x| x == "mcap")
+        })
+        .count();
+    assert_eq!(recorded, 1, "{}", text(&out));
+    let said = format!(
+        "{} more failures not recorded (--record-limit 1)",
+        failures - 1
+    );
+    assert!(text(&out).contains(&said), "{}", text(&out));
+}
+
+#[test]
+fn a_failed_task_comes_with_its_command_and_picture() {
+    let dir = tempfile::tempdir().unwrap();
+    let (out, out_dir) = timing_out_stress(dir.path(), &[]);
     assert!(out.status.success(), "{}", text(&out));
     let report: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out_dir.join("stress.json")).unwrap()).unwrap();

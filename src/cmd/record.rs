@@ -175,7 +175,9 @@ pub fn record_experiment(
 /// failure of a stress run, as `dir/office<S>-episode<E>-task<I>.mcap`. With `faults` (a fault
 /// campaign's variant) each episode is driven with the fault schedule it had — drawn again from
 /// the episode seed, as `appeal run --faults F --fault K` draws it — and the schedule goes into
-/// the recording, so the recording is the faulted run and replays as one.
+/// the recording, so the recording is the faulted run and replays as one. At most
+/// `--record-limit` failures are recorded (each re-drives its episode up to the failing task);
+/// the rest are said, with how to record any of them.
 pub fn record_failures(
     report: &appeal_lab::stress::StressReport,
     args: &super::stress::StressArgs,
@@ -188,11 +190,21 @@ pub fn record_failures(
     )>,
 ) -> anyhow::Result<()> {
     let model_text = read_model(args.model.as_deref().filter(|_| args.policy.needs_model()))?;
-    let mut own_map = None;
-    for f in &report.failures {
-        let scenario = match &args.scenario.map {
-            Some(_) => own_map.get_or_insert(args.scenario.load()?),
-            None => own_map.insert(office(f.office_seed)?),
+    // Building an office's world model takes a moment: one per office, not one per failure.
+    let mut offices: std::collections::HashMap<u64, Scenario> = Default::default();
+    let chosen = report.failures.len().min(args.record_limit);
+    for (k, f) in report.failures.iter().take(chosen).enumerate() {
+        let key = if args.scenario.map.is_some() {
+            0
+        } else {
+            f.office_seed
+        };
+        let scenario = match offices.entry(key) {
+            std::collections::hash_map::Entry::Occupied(e) => e.into_mut(),
+            std::collections::hash_map::Entry::Vacant(e) => e.insert(match &args.scenario.map {
+                Some(_) => args.scenario.load()?,
+                None => office(f.office_seed)?,
+            }),
         };
         let sequence = f
             .sequence
@@ -238,7 +250,15 @@ pub fn record_failures(
             |robot, step| recorder.step(Some(robot.true_pose()), step),
         )?;
         recorder.finish()?;
-        println!("recorded {}", path.display());
+        println!("recorded {} ({} of {chosen})", path.display(), k + 1);
+    }
+    let left = report.failures.len() - chosen;
+    if left > 0 {
+        println!(
+            "{left} more failures not recorded (--record-limit {}): each command in failures.txt \
+             records its failure with --record FILE.mcap added",
+            args.record_limit
+        );
     }
     Ok(())
 }

@@ -57,6 +57,10 @@ pub struct StressArgs {
     /// OUT/failures/*.mcap).
     #[arg(long)]
     pub no_record: bool,
+    /// Record at most this many failures (per fault kind in a campaign); each recording drives
+    /// its episode again.
+    #[arg(long, default_value_t = 20, value_name = "N")]
+    pub record_limit: usize,
     /// A fault campaign (e.g. experiments/worlds/faults.toml): the tasks fault-free, then with
     /// each of the file's fault kinds alone, then mixed; writes OUT/faults.json, OUT/faults.md.
     #[arg(long, value_name = "FAULTS.toml")]
@@ -203,6 +207,17 @@ pub fn run(mut args: StressArgs) -> anyhow::Result<()> {
     for c in &mut report.collision_episodes {
         c.reproduce = Some(args.reproduce(c.office_seed, c.seed, &c.sequence));
     }
+    write_file(
+        &args.output.out.join("stress.json"),
+        serde_json::to_string_pretty(&report)?,
+    )?;
+    let site = args.scenario.map.as_deref();
+    write_file(
+        &args.output.out.join("failures.txt"),
+        failures_text(&report, site),
+    )?;
+    print_report(&report, wall, site);
+    // After the report: recording re-drives episodes, and the figures should not wait for it.
     if !args.no_record {
         let office = |seed| Ok(Scenario::generated(seed, sim.clone(), agent.clone())?);
         super::record::record_failures(
@@ -214,16 +229,6 @@ pub fn run(mut args: StressArgs) -> anyhow::Result<()> {
             None,
         )?;
     }
-    write_file(
-        &args.output.out.join("stress.json"),
-        serde_json::to_string_pretty(&report)?,
-    )?;
-    let site = args.scenario.map.as_deref();
-    write_file(
-        &args.output.out.join("failures.txt"),
-        failures_text(&report, site),
-    )?;
-    print_report(&report, wall, site);
     println!("wrote {}", args.output.out.display());
     Ok(())
 }

@@ -111,30 +111,6 @@ pub fn run(
             f.reproduce = Some(cmd);
         }
     }
-    if !args.no_record {
-        // Each variant's recordings beside its pictures, each with the fault schedule its episode
-        // had: the recording is the faulted run (and `appeal replay` replays it with the faults).
-        for r in &report.reports {
-            if r.failures.is_empty() {
-                continue;
-            }
-            let name = r.fault.as_deref().unwrap_or("none");
-            let mix = match &r.fault {
-                Some(f) => Some(file.mix(f)?),
-                None => None,
-            };
-            let dir = args.output.out.join("failures").join(name);
-            let office = |seed| Ok(Scenario::generated(seed, sim.clone(), agent.clone())?);
-            super::record::record_failures(
-                r,
-                args,
-                &dir,
-                office,
-                &model,
-                mix.map(|m| (&*file, m)),
-            )?;
-        }
-    }
     super::common::write_file(
         &args.output.out.join("faults.json"),
         serde_json::to_string_pretty(&report)?,
@@ -162,6 +138,31 @@ pub fn run(
         }
         if r.failures.len() > 10 {
             println!("  … {} more in failures.txt", r.failures.len() - 10);
+        }
+    }
+    // After the table: recording re-drives episodes, and the figures should not wait for it.
+    if !args.no_record {
+        // Each variant's recordings beside its pictures, each with the fault schedule its episode
+        // had: the recording is the faulted run (and `appeal replay` replays it with the faults).
+        for r in &report.reports {
+            if r.failures.is_empty() {
+                continue;
+            }
+            let name = r.fault.as_deref().unwrap_or("none");
+            let mix = match &r.fault {
+                Some(f) => Some(file.mix(f)?),
+                None => None,
+            };
+            let dir = args.output.out.join("failures").join(name);
+            let office = |seed| Ok(Scenario::generated(seed, sim.clone(), agent.clone())?);
+            super::record::record_failures(
+                r,
+                args,
+                &dir,
+                office,
+                &model,
+                mix.map(|m| (&*file, m)),
+            )?;
         }
     }
     println!("wrote {}", args.output.out.display());
