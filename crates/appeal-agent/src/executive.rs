@@ -160,9 +160,15 @@ impl Executive {
         self.queue.push_back(task);
     }
 
-    /// The latest pose estimate.
+    /// The latest pose estimate (before the first control step: where the robot was told it
+    /// starts, so a queue ordered before the robot moved starts from there).
     pub fn pose(&self) -> Pose2 {
         self.pose
+    }
+
+    /// The estimate before the first observation: the start pose the localizer was given.
+    pub(crate) fn set_start(&mut self, start: Pose2) {
+        self.pose = start;
     }
 
     /// Whether there is nothing to do.

@@ -126,7 +126,9 @@ impl World {
         seed: u64,
     ) -> Result<Executive, ConfigError> {
         let localizer = self.localizer(start, seed)?;
-        Executive::new(Arc::clone(self), localizer, policy)
+        let mut exec = Executive::new(Arc::clone(self), localizer, policy)?;
+        exec.set_start(start);
+        Ok(exec)
     }
 
     /// Checks before the robot moves that `goal` can be reached from `start`.

@@ -319,6 +319,9 @@ pub enum RemoteError {
     Query(String),
 }
 
+/// How long after a request's own deadline zenoh keeps its query open.
+const QUERY_GRACE: Duration = Duration::from_secs(1);
+
 /// The execution layer's [`Projector`] on a remote projection service, with the local search as
 /// fallback.
 pub struct RemoteProjector {
@@ -350,7 +353,9 @@ impl RemoteProjector {
         let querier = session
             .declare_querier(key.clone())
             .target(QueryTarget::BestMatching)
-            .timeout(timeout)
+            // Our own deadline (`request`) decides; zenoh's timeout only cleans up after it. With
+            // both equal, zenoh's "Timeout" error reply could win the race and read as a refusal.
+            .timeout(timeout + QUERY_GRACE)
             .wait()
             .map_err(|e| ZenohError::Io {
                 action: "declaring the querier",
