@@ -192,6 +192,13 @@ impl AgentConfig {
             self.world_model.max_position_std,
         )?;
         positive("world_model.clear_period", self.world_model.clear_period)?;
+        let wait = self.world_model.wait_for_way;
+        if !(wait.is_finite() && wait >= 0.0) {
+            return Err(field(
+                "world_model.wait_for_way",
+                format!("must be a non-negative number of seconds, got {wait}"),
+            ));
+        }
         self.world_model
             .update
             .validate()
@@ -284,6 +291,20 @@ mod tests {
         assert!(e.contains("projection.horizon"), "{e}");
         let c: AgentConfig = serde_json::from_str(r#"{"coded": {"mid": -1.0}}"#).unwrap();
         assert!(c.validate().unwrap_err().to_string().contains("coded.mid"));
+    }
+
+    #[test]
+    fn the_wait_for_a_shut_way_is_read_and_checked() {
+        assert_eq!(AgentConfig::default().world_model.wait_for_way, 30.0);
+        let c: AgentConfig = toml::from_str("[world_model]\nwait_for_way = 0").unwrap();
+        assert_eq!(c.world_model.wait_for_way, 0.0);
+        c.validate().unwrap();
+        for bad in ["-1", "nan", "inf"] {
+            let c: AgentConfig =
+                toml::from_str(&format!("[world_model]\nwait_for_way = {bad}")).unwrap();
+            let e = c.validate().unwrap_err().to_string();
+            assert!(e.contains("world_model.wait_for_way"), "{e}");
+        }
     }
 
     #[test]

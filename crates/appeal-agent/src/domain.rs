@@ -4,6 +4,7 @@
 //! MDPgoto(x, y)          → [ApproachPoint(T, d), MDPgoto(x, y)]   T 1 m, 2 m or 4 m ahead on the path
 //!                        → [ApproachPoint(goal, d)]               when the goal is nearer than that
 //!                        → []                                     at the goal
+//!                        → [TurnTo(T), Wait(1 s), MDPgoto(x, y)] the way shut by what the map lacks
 //! ApproachPoint(x, y, d) → [SetTarget(x, y, d)]                                   default
 //!                        → [TurnTo(x, y), SetTarget(x, y, d)]                     alternative 1
 //!                        → [MoveBackward(0.3), TurnTo(x, y), SetTarget(x, y, d)]  alternative 2
@@ -15,6 +16,14 @@
 //! When the trailing MDPgoto of an expansion fails, it has already tried all of its own
 //! alternatives from where the robot stands, so the failure is passed up instead of retrying every
 //! ancestor — retrying them would multiply the attempts by the depth of the recursion.
+//!
+//! When the navigation policy leaves no way from the robot to the goal but the static map's does,
+//! what shuts the way is what the laser saw and the map does not have: in an office, mostly people
+//! standing or walking in a corridor too narrow to pass them. MDPgoto then waits, facing the
+//! static map's way 1 m ahead (T) so the laser sees what shut it go, then MDPgoto again, planned
+//! afresh from what the world model holds by then — for at most
+//! `world_model.wait_for_way` seconds before it fails with `no_path`. A way the static map shuts
+//! fails at once.
 
 use crate::expansion::{Candidate, Choice, ExpansionPolicy, Situation, attempt_order, candidates};
 use crate::features::{Features, path_features};
@@ -49,6 +58,8 @@ pub enum NavTask {
     MoveForward { distance: f64 },
     /// Elementary: drive straight backward.
     MoveBackward { distance: f64 },
+    /// Elementary: stand still for `seconds` (the way is shut by something the map lacks).
+    Wait { seconds: f64 },
 }
 
 impl NavTask {
@@ -83,6 +94,7 @@ impl fmt::Display for NavTask {
             NavTask::TurnTo { point } => write!(f, "TurnTo({:.2}, {:.2})", point.x, point.y),
             NavTask::MoveForward { distance } => write!(f, "MoveForward({distance:.2})"),
             NavTask::MoveBackward { distance } => write!(f, "MoveBackward({distance:.2})"),
+            NavTask::Wait { seconds } => write!(f, "Wait({seconds:.2})"),
         }
     }
 }
@@ -121,6 +133,9 @@ pub(crate) struct NavDomain<'a> {
     pub orders: &'a mut HashMap<NodeId, Vec<usize>>,
     /// The latest MDPgoto expansion.
     pub last: &'a mut Option<ExpansionRecord>,
+    /// Since when MDPgoto has found the way to the goal shut (it waits, up to
+    /// `world_model.wait_for_way`); `None` while it has a way.
+    pub shut_since: &'a mut Option<Duration>,
 }
 
 /// Labels of ApproachPoint's expansions, in order.
@@ -143,8 +158,9 @@ impl NavDomain<'_> {
         }
         let path = match self.nav_policy.path_from_standing(here, STANDING_SNAP) {
             Ok(p) => p,
-            Err(_) => return Expansion::Fail(Failure::NoPath),
+            Err(_) => return self.wait_for_way(goal, ctx.now),
         };
+        *self.shut_since = None;
         let cands = candidates(config, &path, goal);
         let mut choice = None;
         if attempt == 0 {
@@ -198,6 +214,36 @@ impl NavDomain<'_> {
 }
 
 impl NavDomain<'_> {
+    /// MDPgoto found no way to `goal`: while the static map's policy has a way from here and the
+    /// way has been shut for less than `world_model.wait_for_way`, the robot faces that way (the
+    /// laser looks forward: what shut it is seen, and forgotten when gone) and waits
+    /// [`WAIT_STEP`], then MDPgoto plans again; otherwise it fails with `no_path`.
+    fn wait_for_way(&mut self, goal: Vec2, now: Duration) -> Expansion<NavTask, Failure> {
+        let here = self.pose.position();
+        let way_in_map = self
+            .world
+            .policy(goal)
+            .ok()
+            .and_then(|p| p.path_from_standing(here, STANDING_SNAP).ok());
+        let since = *self.shut_since.get_or_insert(now);
+        let waited = now.saturating_sub(since).as_secs_f64();
+        let Some(way) = way_in_map else {
+            return Expansion::Fail(Failure::NoPath);
+        };
+        if waited >= self.world.config().world_model.wait_for_way {
+            return Expansion::Fail(Failure::NoPath);
+        }
+        let ahead = way.point_at(WAIT_LOOK.min(way.length())).unwrap_or(goal);
+        let subtasks = vec![
+            NavTask::TurnTo { point: ahead },
+            NavTask::Wait {
+                seconds: WAIT_STEP.as_secs_f64(),
+            },
+            NavTask::MdpGoto { goal },
+        ];
+        Method::new("wait", subtasks).into()
+    }
+
     /// Whether the policy's path from the robot still passes within [`OFF_THE_WAY`] of `target`.
     fn on_the_way(&self, target: Vec2) -> bool {
         let Ok(path) = self
@@ -217,6 +263,12 @@ impl NavDomain<'_> {
 /// (see [`Policy::path_from_standing`](appeal_mdp::Policy::path_from_standing)). Regression:
 /// `a_robot_in_a_stale_obstacle_cell_still_plans` (appeal-lab's `stress_regressions`).
 const STANDING_SNAP: f64 = 0.5;
+
+/// How long MDPgoto waits for a shut way before it plans again.
+pub const WAIT_STEP: Duration = Duration::from_secs(1);
+
+/// While waiting, the robot faces the static map's way this far ahead (m).
+const WAIT_LOOK: f64 = 1.0;
 
 /// An ApproachPoint target farther than this from the policy's path (m) is off the way.
 const OFF_THE_WAY: f64 = 1.0;

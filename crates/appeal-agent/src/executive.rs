@@ -20,7 +20,7 @@ use crate::replan::{self, Route};
 use crate::world::World;
 use crate::world_model::WorldModel;
 use appeal_behaviour::{
-    ElementaryTask, MoveBackward, MoveForward, Perception, SetTarget, TaskStatus, TurnTo,
+    ElementaryTask, MoveBackward, MoveForward, Perception, SetTarget, TaskStatus, TurnTo, Wait,
 };
 use appeal_core::{Failure, Observation, Pose2, Twist, Vec2};
 use appeal_htn::{NodeId, Outcome, Plan, Step};
@@ -80,6 +80,8 @@ struct Active {
     /// The running ApproachPoint when the expansion policy chose it: its MDPgoto and expansion
     /// index, for projection while driving to replace.
     chosen: Option<(NodeId, usize)>,
+    /// Since when MDPgoto has found the way to the goal shut by what the map lacks (it waits).
+    shut_since: Option<Duration>,
 }
 
 /// MoveBackward is told of seen obstacles within its distance plus this (m) of the robot: the
@@ -292,6 +294,7 @@ impl Executive {
                     expansion: &mut *self.expansion,
                     orders: &mut a.orders,
                     last: &mut a.last_expansion,
+                    shut_since: &mut a.shut_since,
                 };
                 a.plan.next(&mut domain, self.now)
             };
@@ -424,12 +427,25 @@ impl Executive {
     ) -> Option<Twist> {
         let (id, task) = a.running.as_mut()?;
         let id = *id;
+        let waiting = task.name() == "Wait";
         let outcome = match task.tick(self.world.behaviour(), perception) {
-            TaskStatus::Running(cmd) => return Some(cmd),
+            TaskStatus::Running(cmd) => {
+                if waiting {
+                    // Waiting for a shut way is not the robot's slowness: the time bound moves on
+                    // (up to three times the first, so the task still ends).
+                    let dt = Duration::from_secs_f64(self.world.config().control_period);
+                    let cap = a.started + 3 * a.bound;
+                    a.deadline = (a.deadline + dt).min(cap).max(a.deadline);
+                }
+                return Some(cmd);
+            }
             TaskStatus::Done => Outcome::Done,
             TaskStatus::Failed(f) => Outcome::Failed(f),
         };
         a.running = None;
+        if waiting {
+            self.replan_after_wait(a, events);
+        }
         // A Timeout too (regression `a_gap_the_robot_ran_out_of_time_in_is_shut`).
         if matches!(
             outcome,
@@ -455,6 +471,7 @@ impl Executive {
             }
             NavTask::TurnTo { point } => Box::new(TurnTo::new(point)),
             NavTask::MoveForward { distance } => Box::new(MoveForward::new(distance)),
+            NavTask::Wait { seconds } => Box::new(Wait::new(seconds)),
             NavTask::MoveBackward { distance } => {
                 let here = self.pose.position();
                 let seen = self
@@ -495,6 +512,22 @@ impl Executive {
         let here = self.pose.position();
         if let Some(mut r) =
             replan::after_changes(&self.world, &mut a.route, wm, changes.as_ref(), clear, here)
+        {
+            r.micros = started.elapsed().as_micros() as u64;
+            events.push(ExecEvent::Replanned(r));
+        }
+    }
+
+    /// After a Wait for a shut way: the policy is computed again from the static map's with what
+    /// the world model holds now (and the gaps still shut), so MDPgoto plans with what the robot
+    /// saw while it stood.
+    fn replan_after_wait(&mut self, a: &mut Active, events: &mut Vec<ExecEvent>) {
+        let Some(wm) = self.world_model.as_ref() else {
+            return;
+        };
+        let started = Instant::now();
+        let here = self.pose.position();
+        if let Some(mut r) = replan::after_changes(&self.world, &mut a.route, wm, None, true, here)
         {
             r.micros = started.elapsed().as_micros() as u64;
             events.push(ExecEvent::Replanned(r));
@@ -581,6 +614,7 @@ impl Executive {
                         recoveries: 0,
                         distance: 0.0,
                         chosen: None,
+                        shut_since: None,
                     });
                     return true;
                 }

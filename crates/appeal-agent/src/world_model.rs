@@ -32,6 +32,12 @@ pub struct WorldModelConfig {
     pub max_position_std: f64,
     /// Recompute the policy when obstacles cleared at most this often, s. Default 2.
     pub clear_period: f64,
+    /// How long the robot waits, standing, for a way to the goal that only obstacles the map does
+    /// not have shut (people standing or walking in a corridor too narrow to pass them) to open
+    /// again, s; it plans again every second and fails with `no_path` when the way is still shut
+    /// after this long. Default 30. A way the static map shuts fails at once; 0 never waits.
+    /// Waiting moves the task's time bound on, as a shut gap does, up to three times the first.
+    pub wait_for_way: f64,
     /// The log-odds map update.
     pub update: MapUpdateConfig,
 }
@@ -43,6 +49,7 @@ impl Default for WorldModelConfig {
             period: 0.3,
             max_position_std: 0.1,
             clear_period: 2.0,
+            wait_for_way: 30.0,
             update: MapUpdateConfig::default(),
         }
     }

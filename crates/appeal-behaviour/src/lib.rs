@@ -10,7 +10,8 @@
 //! - [`local_plan`]: a small grid around the robot, from the scan and the map, with a path to the
 //!   target that gives the dynamic window an intermediate heading point around blockages.
 //! - [`task`]: the [`ElementaryTask`] trait, [`Perception`] and [`TaskStatus`]; the tasks
-//!   [`SetTarget`], [`TurnTo`], [`MoveForward`] and [`MoveBackward`].
+//!   [`SetTarget`], [`TurnTo`], [`MoveForward`] and [`MoveBackward`]; and [`Wait`], standing
+//!   still while a way people shut opens again.
 //! - [`trace`]: the per-control-step record every driving command writes.
 //! - [`runner`]: one task against a [`appeal_core::Robot`] until it ends (drive, tests, bench).
 //!
@@ -76,6 +77,7 @@ mod set_target;
 pub mod task;
 pub mod trace;
 mod turn_to;
+mod wait;
 
 pub use clearance::ClearanceMap;
 pub use config::{BehaviourConfig, ConfigError, DwaConfig, LocalPlanConfig, TaskConfig};
@@ -87,3 +89,4 @@ pub use runner::{TaskOutcome, run_task};
 pub use set_target::SetTarget;
 pub use task::{ElementaryTask, Perception, TaskStatus, current_velocity};
 pub use turn_to::TurnTo;
+pub use wait::Wait;

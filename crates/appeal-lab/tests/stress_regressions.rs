@@ -94,3 +94,48 @@ fn a_gap_the_robot_ran_out_of_time_in_is_shut() {
 fn a_gap_between_two_boxes_is_shut() {
     every_task_done(13, 16783131949025324476, "g28,g35,g0");
 }
+
+/// The Yujin office (1.25 m corridors) with exp1's world (the noisier robot, four people), CODED
+/// (`appeal stress MAP --goals experiments/goals/yujin_rnd_office.yaml --world W --policy coded`,
+/// W being exp1.toml's `[world]`): a person walking towards the robot along the corridor from the
+/// upper room closed it in the world model; the repaired policy left no way from where the robot
+/// stood and MDPgoto failed `no_path` at once (4 of 300 tasks so). MDPgoto now waits for a way
+/// that only what the map lacks shuts, facing it, up to `world_model.wait_for_way` (30 s), and
+/// goes on once the person has walked on. Needs `../shared` (skipped without it).
+#[test]
+fn a_person_in_a_yujin_corridor_is_waited_for() {
+    use appeal_agent::PolicySpec;
+    use appeal_agent::ProjectionMode;
+    use appeal_lab::experiment::ExperimentConfig;
+    let Some(map) = appeal_testkit::shared_data("maps/yujin_rnd_office/yujin_rnd_hokuyo.yaml")
+    else {
+        return;
+    };
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let exp1 = ExperimentConfig::load(&root.join("experiments/exp1.toml")).unwrap();
+    let goals = root.join("experiments/goals/yujin_rnd_office.yaml");
+    let drive = |wait_for_way: f64| {
+        let mut sim = SimConfig::default();
+        exp1.world.apply_to(&mut sim);
+        let mut agent = AgentConfig::default();
+        agent.world_model.wait_for_way = wait_for_way;
+        let scenario = Scenario::from_files(&map, &goals, sim, agent).unwrap();
+        let order: Vec<usize> = ["corridor_east", "upper_room", "corridor_west"]
+            .iter()
+            .map(|n| scenario.goal_index(n).unwrap())
+            .collect();
+        let seed = 14227474075805957884;
+        let policy = PolicySpec::Coded
+            .build(&scenario.world, seed, None, ProjectionMode::Synchronous)
+            .unwrap();
+        let options = MissionOptions::reports_only();
+        let result = run_mission(&scenario, &order, policy, seed, &options, |_| {}).unwrap();
+        result.reports[1].outcome.clone()
+    };
+    // The control: without waiting, the task fails as it did.
+    assert_eq!(
+        drive(0.0),
+        TaskOutcome::Failed(appeal_core::Failure::NoPath)
+    );
+    assert_eq!(drive(30.0), TaskOutcome::Done);
+}

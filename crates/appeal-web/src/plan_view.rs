@@ -20,7 +20,7 @@ pub struct PlanNodeView {
     pub parent: Option<usize>,
     /// The task, e.g. `ApproachPoint(3.10, 4.00, 0.50) by 2 m`.
     pub task: String,
-    /// `MDPgoto`, `ApproachPoint`, `SetTarget`, `TurnTo`, `MoveForward`, `MoveBackward`.
+    /// `MDPgoto`, `ApproachPoint`, `SetTarget`, `TurnTo`, `MoveForward`, `MoveBackward`, `Wait`.
     pub kind: String,
     pub elementary: bool,
     /// `pending`, `expanded`, `running`, `done`, `failed` or `cancelled`.
