@@ -110,6 +110,9 @@ impl Default for LocalizationConfig {
         // Instead of injection: lost after 8 poorly fitting updates in a row (0.8 m of travel or
         // 80° of turn with under half the scan on the map), then a global relocalization.
         p.lost.updates = 8;
+        // Before that, from the second poorly fitting prediction in a row on: fresh particles
+        // around the estimate with a wide heading spread (a wheel slip the odometry missed).
+        p.local_reset.updates = 2;
         LocalizationConfig::MonteCarlo(Box::new(p))
     }
 }

@@ -1,6 +1,6 @@
 //! Faults the execution layer must recover from, through the whole execution layer with MCL on a
 //! generated office: a kidnapped robot notices it is lost, relocalizes and completes its task; a
-//! wheel slipping for a second does not end the task. Each runs a short mission with one fault at
+//! wheel slipping for a second does not end the task, nor the ones after it. Each runs a short mission with one fault at
 //! a fixed time (`appeal run --office-seed 1 --sequence … --seed …` without the fault shows the
 //! same tasks fault-free).
 
@@ -110,4 +110,54 @@ fn a_slipping_wheel_does_not_end_the_task() {
     for (name, outcome) in outcomes(&r) {
         assert_eq!(outcome, TaskOutcome::Done, "{name}");
     }
+}
+
+/// The right wheel at 30 % traction for a second, 25 s into a tour of three tasks: the robot turns
+/// by tens of degrees the odometry does not see. The localizer's local reset (fresh particles
+/// around the estimate, wide in heading) finds the pose again within a few updates, the estimate
+/// never strays half a metre and every task ends done. Without the local reset the estimate is
+/// lost by metres (lost detection's global relocalization converges in the wrong place) and all
+/// three tasks fail (the stress campaign's cascade).
+#[test]
+fn a_wheel_slip_mid_task_is_corrected_and_the_tour_completes() {
+    let slip = |agent| {
+        mission(
+            agent,
+            &["g0", "g5", "g9", "g2"],
+            3,
+            fault(
+                FaultEffect::WheelSlip {
+                    left: false,
+                    traction: 0.3,
+                },
+                25.0,
+                1.0,
+            ),
+        )
+    };
+    let worst = |r: &MissionResult| {
+        r.trajectory
+            .iter()
+            .map(|p| p.truth.position().distance(p.estimate.position()))
+            .fold(0.0f64, f64::max)
+    };
+    let r = slip(AgentConfig::default());
+    assert_eq!(r.faults.len(), 1);
+    assert!(worst(&r) < 0.5, "the estimate strayed {:.2} m", worst(&r));
+    assert_eq!(r.reports.len(), 3);
+    for (name, outcome) in outcomes(&r) {
+        assert_eq!(outcome, TaskOutcome::Done, "{name}");
+    }
+
+    let mut no_local_reset = AgentConfig::default();
+    let LocalizationConfig::MonteCarlo(p) = &mut no_local_reset.localization else {
+        panic!("the default localizer is MCL");
+    };
+    p.local_reset.updates = 0;
+    let r = slip(no_local_reset);
+    assert!(
+        outcomes(&r).iter().any(|(_, o)| *o != TaskOutcome::Done),
+        "the mission does not test the local reset: it succeeds without it (worst {:.2} m)",
+        worst(&r)
+    );
 }

@@ -43,7 +43,7 @@ pub use map_update::{Changes, MapUpdate, MapUpdateConfig};
 pub use mapping::{LogOddsGrid, MappingConfig, MappingError, build_map};
 pub use mcl::MonteCarloLocalizer;
 pub use params::{
-    BeamSkipConfig, KldConfig, LostConfig, MAX_PARTICLES, MclConfig, MeasurementModel,
-    MotionConfig, RecoveryConfig, SensorConfig, StartSpread,
+    BeamSkipConfig, KldConfig, LocalResetConfig, LostConfig, MAX_PARTICLES, MclConfig,
+    MeasurementModel, MotionConfig, RecoveryConfig, SensorConfig, StartSpread,
 };
 pub use replay::{OdometryNoise, noisy_odometry};

@@ -45,6 +45,9 @@ use std::collections::HashSet;
 pub const CONVERGED_SHARE: f64 = 0.9;
 /// … and its σ in x and y is at most this, m.
 pub const CONVERGED_STD: f64 = 0.5;
+/// A relocalization after a reset ends when the cloud has stayed converged over this many
+/// updates in a row (tempered meanwhile), not at the first.
+pub const RELOCALIZED_UPDATES: usize = 5;
 
 /// A particle filter localizing a robot on a known map.
 #[derive(Clone, Debug)]
@@ -93,6 +96,12 @@ pub struct MonteCarloLocalizer {
     poor_fit_updates: usize,
     relocalizing: bool,
     resets: u64,
+    /// Local resets ([`crate::LocalResetConfig`]): poorly fitting predictions in a row, resets
+    /// so far.
+    poor_prediction_updates: usize,
+    local_resets: u64,
+    /// Converged updates in a row while relocalizing.
+    converged_updates: usize,
 }
 
 impl MonteCarloLocalizer {
@@ -179,6 +188,9 @@ impl MonteCarloLocalizer {
             poor_fit_updates: 0,
             relocalizing: false,
             resets: 0,
+            poor_prediction_updates: 0,
+            local_resets: 0,
+            converged_updates: 0,
             params,
         })
     }
@@ -235,6 +247,7 @@ impl MonteCarloLocalizer {
         self.averaged = 0;
         self.poor_fit_travel = 0.0;
         self.poor_fit_updates = 0;
+        self.poor_prediction_updates = 0;
         self.relocalizing = false;
         self.refresh_estimate(self.particles.len() as f64, false);
     }
@@ -264,6 +277,12 @@ impl MonteCarloLocalizer {
         self.resets
     }
 
+    /// How often the scan stopped fitting the predicted pose and fresh particles were drawn
+    /// around it ([`crate::LocalResetConfig`]).
+    pub fn local_resets(&self) -> u64 {
+        self.local_resets
+    }
+
     /// The share of the last scan's end points that lay on the map seen from the estimate.
     pub fn scan_fit(&self) -> f64 {
         self.fit
@@ -287,7 +306,7 @@ impl MonteCarloLocalizer {
         match self.odom {
             None => {
                 self.odom = Some(odom);
-                self.filter_step(None, &obs.scan);
+                self.filter_step(None, None, &obs.scan);
             }
             Some(prev) => {
                 let rel = odom.relative_to(prev);
@@ -297,8 +316,9 @@ impl MonteCarloLocalizer {
                     return self.current(odom, false);
                 }
                 let motion = OdometryMotion::new(prev, odom, &self.params.motion);
+                let predicted = self.current(odom, false).pose;
                 self.odom = Some(odom);
-                self.filter_step(Some(motion), &obs.scan);
+                self.filter_step(Some(motion), Some(predicted), &obs.scan);
             }
         }
         self.current(odom, true)
@@ -314,7 +334,13 @@ impl MonteCarloLocalizer {
         e
     }
 
-    fn filter_step(&mut self, motion: Option<OdometryMotion>, scan: &LaserScan) {
+    /// `predicted`: the last estimate moved on by the odometry since (none at the first update).
+    fn filter_step(
+        &mut self,
+        motion: Option<OdometryMotion>,
+        predicted: Option<Pose2>,
+        scan: &LaserScan,
+    ) {
         self.updates += 1;
         if let Some(m) = motion {
             for p in &mut self.particles {
@@ -322,21 +348,33 @@ impl MonteCarloLocalizer {
             }
         }
         let used = self.select_beams(scan);
+        let local_reset = used > 0 && predicted.is_some_and(|p| self.check_prediction(p));
+        if local_reset && let Some(p) = predicted {
+            self.local_reset(p);
+        }
         let mut ess = effective_sample_size(self.particles.iter().map(|p| p.weight));
         if used > 0 {
-            self.weigh(used);
+            self.weigh(used, local_reset);
             ess = effective_sample_size(self.particles.iter().map(|p| p.weight));
         }
         // The estimate comes from the weighted set, before resampling: after it, freshly injected
         // random particles would weigh as much as the ones the scan confirmed.
         self.refresh_estimate(ess, true);
         let e = &self.estimate;
-        if (self.annealing || self.relocalizing)
-            && e.cluster_weight >= CONVERGED_SHARE
-            && e.std_dev[0].max(e.std_dev[1]) <= CONVERGED_STD
-        {
+        let converged =
+            e.cluster_weight >= CONVERGED_SHARE && e.std_dev[0].max(e.std_dev[1]) <= CONVERGED_STD;
+        if self.relocalizing {
+            self.converged_updates = if converged {
+                self.converged_updates + 1
+            } else {
+                0
+            };
+            if self.converged_updates >= RELOCALIZED_UPDATES {
+                self.annealing = false;
+                self.relocalizing = false;
+            }
+        } else if self.annealing && converged {
             self.annealing = false;
-            self.relocalizing = false;
         }
         if used > 0 && self.params.lost.updates > 0 {
             self.fit = self.fit_at(self.estimate.pose);
@@ -397,6 +435,108 @@ impl MonteCarloLocalizer {
         }
     }
 
+    /// Whether the scan has now fitted the predicted pose poorly on `local_reset.updates` updates
+    /// in a row (counting this one); never while relocalizing globally.
+    fn check_prediction(&mut self, predicted: Pose2) -> bool {
+        let l = &self.params.local_reset;
+        if l.updates == 0 || self.relocalizing {
+            self.poor_prediction_updates = 0;
+            return false;
+        }
+        if self.prediction_fit(predicted) < l.fit {
+            self.poor_prediction_updates += 1;
+        } else {
+            self.poor_prediction_updates = 0;
+        }
+        if self.poor_prediction_updates >= l.updates {
+            self.poor_prediction_updates = 0;
+            true
+        } else {
+            false
+        }
+    }
+
+    /// The share of the used beams' end points within `lost.distance` of a mapped obstacle seen
+    /// from `pose`, leaving out the beams that end short of the wall the map shows along them by
+    /// more than that: a person or a box the map lacks explains those (the beam model's "short"
+    /// readings, *Probabilistic Robotics* §6.3), a wrong heading does not — it puts as many end
+    /// points beyond the mapped walls as before them. 1 when no beam is left.
+    fn prediction_fit(&self, pose: Pose2) -> f64 {
+        let field = &self.field;
+        let near = field.log_p_at_distance(self.params.lost.distance);
+        let slack = self.params.lost.distance / field.geometry().resolution;
+        let t_max = field_range(field) / field.geometry().resolution;
+        let g = field.to_grid_cells(pose);
+        let (s, c) = g.theta.sin_cos();
+        let beam_model = self.params.sensor.model == MeasurementModel::Beam;
+        let (mut on, mut all) = (0usize, 0usize);
+        for b in &self.beams {
+            let (x, y) = if beam_model {
+                if !b[2].is_finite() {
+                    continue;
+                }
+                (b[0] * b[2], b[1] * b[2])
+            } else {
+                (b[0], b[1])
+            };
+            let r = x.hypot(y);
+            if r <= 0.0 {
+                continue;
+            }
+            let (dx, dy) = ((c * x - s * y) / r, (s * x + c * y) / r);
+            if r + slack < field.cast(g.x, g.y, dx, dy, t_max) {
+                continue;
+            }
+            all += 1;
+            on += usize::from(field.log_p_at(g.x + r * dx, g.y + r * dy) >= near);
+        }
+        if all == 0 {
+            1.0
+        } else {
+            on as f64 / all as f64
+        }
+    }
+
+    /// A local reset ([`crate::LocalResetConfig`]): `local_reset.particles` fresh particles
+    /// around `center` join the cloud, holding `local_reset.share` of the weight; the scan about
+    /// to weigh them is tempered as after a global start.
+    fn local_reset(&mut self, center: Pose2) {
+        let l = &self.params.local_reset;
+        let (m, share) = (l.particles, l.share);
+        let (sxy, st) = (l.sigma_xy, l.sigma_theta_deg.to_radians());
+        let total: f64 = self.particles.iter().map(|p| p.weight).sum();
+        let k = self.particles.len().max(1) as f64;
+        for p in &mut self.particles {
+            p.weight = (1.0 - share)
+                * if total > 0.0 && total.is_finite() {
+                    p.weight / total
+                } else {
+                    1.0 / k
+                };
+        }
+        let share = if self.particles.is_empty() {
+            1.0
+        } else {
+            share
+        };
+        for _ in 0..m {
+            let nx: f64 = self.rng.sample(StandardNormal);
+            let ny: f64 = self.rng.sample(StandardNormal);
+            let nt: f64 = self.rng.sample(StandardNormal);
+            let pose = Pose2::new(
+                center.x + sxy * nx,
+                center.y + sxy * ny,
+                normalize_angle(center.theta + st * nt),
+            );
+            self.particles.push(Particle {
+                pose,
+                weight: share / m as f64,
+            });
+        }
+        self.annealing = self.params.tempering_ess > 0.0;
+        self.local_resets += 1;
+    }
+
     /// Lost: a uniform cloud over the free space (tempered as after a global start) with the old
     /// cloud mixed in at half the weight, in case the scan fitted badly for another reason
     /// (people all around) and the old belief was right after all.
@@ -428,7 +568,9 @@ impl MonteCarloLocalizer {
         self.annealing = self.params.tempering_ess > 0.0;
         self.relocalizing = true;
         self.resets += 1;
+        self.converged_updates = 0;
         self.poor_fit_updates = 0;
+        self.poor_prediction_updates = 0;
         self.poor_fit_travel = 0.0;
         let ess = effective_sample_size(self.particles.iter().map(|p| p.weight));
         // The estimate stays the last one until the reset cloud has seen a scan.
@@ -534,14 +676,17 @@ impl MonteCarloLocalizer {
         if all { n } else { kept }
     }
 
-    fn weigh(&mut self, mut used: usize) {
+    /// `every_beam`: no beam skipping for this scan (a cloud just mixed with fresh particles).
+    fn weigh(&mut self, mut used: usize, every_beam: bool) {
         self.log_lik.clear();
         self.full_log_lik.clear();
         let all_beams = self.beams.len();
         let field = &self.field;
         let beams = &self.beams;
         match self.params.sensor.model {
-            MeasurementModel::LikelihoodField if self.params.sensor.beam_skip.enabled => {
+            MeasurementModel::LikelihoodField
+                if self.params.sensor.beam_skip.enabled && !every_beam =>
+            {
                 used = self.weigh_skipping_beams();
             }
             MeasurementModel::LikelihoodField => {

@@ -53,6 +53,9 @@ pub struct MclConfig {
     pub recovery: RecoveryConfig,
     /// Noticing that the estimate is lost, and relocalizing globally (sensor resetting).
     pub lost: LostConfig,
+    /// A local reset before that: particles around the estimate with a wide spread when the scan
+    /// stops fitting the predicted pose (a wheel slip the odometry did not see).
+    pub local_reset: LocalResetConfig,
     /// KLD-adaptive particle counts.
     pub kld: KldConfig,
     /// Spread of the particles around a known start pose (tracking).
@@ -75,6 +78,7 @@ impl Default for MclConfig {
             tempering_ess: 0.1,
             recovery: RecoveryConfig::default(),
             lost: LostConfig::default(),
+            local_reset: LocalResetConfig::default(),
             kld: KldConfig::default(),
             start: StartSpread::default(),
             cluster_size: 0.5,
@@ -291,6 +295,52 @@ impl Default for LostConfig {
     }
 }
 
+/// Local resetting: sensor-resetting localization (Lenser & Veloso 2000) confined to the
+/// neighbourhood of the estimate, the first answer to a poor fit before global relocalization
+/// ([`LostConfig`]). A wheel that slips while its encoder counts the full turn rotates the robot
+/// by tens of degrees the odometry never reports; the odometry motion model's noise (a few
+/// degrees per metre) cannot follow, and the cloud tracks on with the wrong heading. When the
+/// scan has fitted the predicted pose — the estimate moved on by odometry, before the scan
+/// weighs the cloud — poorly (`fit`, `lost.distance`) on `updates` filter updates in a row,
+/// `particles` fresh particles drawn around that pose (σ `sigma_xy` in x and y,
+/// `sigma_theta_deg` in heading) join the cloud, together holding `share` of the weight, and
+/// this update's scan weighs the mixture with every beam (beam skipping would judge beams by
+/// how many of the mixed particles they agree with) and tempering as after a global start.
+/// Where the cloud was right, its particles keep outweighing the fresh ones and the estimate
+/// does not move; after a slip the fresh particles near the true pose win. It repeats while the
+/// fit stays poor; `lost.updates` poor updates still mean a global relocalization.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LocalResetConfig {
+    /// Consecutive poorly fitting updates that trigger a local reset. 0 (the default here; the
+    /// execution layer turns it on) never does.
+    pub updates: usize,
+    /// A scan fits the predicted pose poorly when less than this share of its end points lies
+    /// within `lost.distance` of a mapped obstacle. Default 0.7.
+    pub fit: f64,
+    /// Fresh particles per reset. Default 1000.
+    pub particles: usize,
+    /// The weight they hold together, (0, 1). Default 0.5.
+    pub share: f64,
+    /// σ of their position around the predicted pose, m. Default 0.3.
+    pub sigma_xy: f64,
+    /// σ of their heading, degrees. Default 30.
+    pub sigma_theta_deg: f64,
+}
+
+impl Default for LocalResetConfig {
+    fn default() -> Self {
+        LocalResetConfig {
+            updates: 0,
+            fit: 0.7,
+            particles: 1000,
+            share: 0.5,
+            sigma_xy: 0.3,
+            sigma_theta_deg: 30.0,
+        }
+    }
+}
+
 /// KLD-sampling (Fox 2003): at each resampling draw particles until their number bounds, with
 /// probability 1 − δ, the Kullback–Leibler distance between the sample-based and the true
 /// posterior by ε; the number follows from the count k of (x, y, θ) bins the drawn particles
@@ -485,6 +535,20 @@ impl MclConfig {
         }
         within("lost.fit", self.lost.fit, 0.0, 1.0, "a share in [0, 1]")?;
         positive("lost.distance", self.lost.distance)?;
+        let l = &self.local_reset;
+        if l.updates > 0 {
+            count("local_reset.particles", l.particles)?;
+        }
+        within("local_reset.fit", l.fit, 0.0, 1.0, "a share in [0, 1]")?;
+        within(
+            "local_reset.share",
+            l.share,
+            1e-6,
+            1.0 - 1e-6,
+            "a share in (0, 1)",
+        )?;
+        non_negative("local_reset.sigma_xy", l.sigma_xy)?;
+        non_negative("local_reset.sigma_theta_deg", l.sigma_theta_deg)?;
         let k = &self.kld;
         if k.enabled {
             count("kld.min_particles", k.min_particles)?;
