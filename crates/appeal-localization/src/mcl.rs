@@ -5,6 +5,9 @@
 //! One filter update ([`MonteCarloLocalizer::update`] after the robot moved `update_min_d` or
 //! turned `update_min_a_deg` since the last one):
 //! 1. every particle samples the odometry motion since the last update ([`crate::motion`]);
+//!    when the scan has fitted the predicted pose poorly on `local_reset.updates` updates in a
+//!    row, fresh particles around it, wide in heading, join the cloud first (a local reset,
+//!    [`crate::LocalResetConfig`]: a wheel slip the odometry did not report);
 //! 2. every particle is weighted by the scan ([`crate::field`]; a subset of `sensor.beams` beams),
 //!    in log space so hundreds of beams do not underflow; when that would leave almost no
 //!    effective particles (a global start: a precise laser makes the likelihood far sharper than
