@@ -417,25 +417,27 @@ impl MonteCarloLocalizer {
         let near = field.log_p_at_distance(self.params.lost.distance);
         let g = field.to_grid_cells(pose);
         let (s, c) = g.theta.sin_cos();
-        let beam_model = self.params.sensor.model == MeasurementModel::Beam;
         let (mut on, mut all) = (0usize, 0usize);
-        for b in &self.beams {
-            let (x, y) = if beam_model {
-                if !b[2].is_finite() {
-                    continue;
-                }
-                (b[0] * b[2], b[1] * b[2])
-            } else {
-                (b[0], b[1])
-            };
+        for (x, y) in self.end_points() {
             all += 1;
             on += usize::from(field.log_p_at(g.x + c * x - s * y, g.y + s * x + c * y) >= near);
         }
-        if all == 0 {
-            1.0
-        } else {
-            on as f64 / all as f64
-        }
+        share(on, all)
+    }
+
+    /// The used beams' end points in the robot frame, in grid cells (beams without an echo left
+    /// out).
+    fn end_points(&self) -> impl Iterator<Item = (f64, f64)> + '_ {
+        let beam_model = self.params.sensor.model == MeasurementModel::Beam;
+        self.beams.iter().filter_map(move |b| {
+            if !beam_model {
+                Some((b[0], b[1]))
+            } else if b[2].is_finite() {
+                Some((b[0] * b[2], b[1] * b[2]))
+            } else {
+                None
+            }
+        })
     }
 
     /// Whether the scan has now fitted the predicted pose poorly on `local_reset.updates` updates
@@ -471,17 +473,8 @@ impl MonteCarloLocalizer {
         let t_max = field_range(field) / field.geometry().resolution;
         let g = field.to_grid_cells(pose);
         let (s, c) = g.theta.sin_cos();
-        let beam_model = self.params.sensor.model == MeasurementModel::Beam;
         let (mut on, mut all) = (0usize, 0usize);
-        for b in &self.beams {
-            let (x, y) = if beam_model {
-                if !b[2].is_finite() {
-                    continue;
-                }
-                (b[0] * b[2], b[1] * b[2])
-            } else {
-                (b[0], b[1])
-            };
+        for (x, y) in self.end_points() {
             let r = x.hypot(y);
             if r <= 0.0 {
                 continue;
@@ -493,11 +486,7 @@ impl MonteCarloLocalizer {
             all += 1;
             on += usize::from(field.log_p_at(g.x + r * dx, g.y + r * dy) >= near);
         }
-        if all == 0 {
-            1.0
-        } else {
-            on as f64 / all as f64
-        }
+        share(on, all)
     }
 
     /// A local reset ([`crate::LocalResetConfig`]): `local_reset.particles` fresh particles
@@ -969,6 +958,15 @@ impl BeamModel {
 
 fn field_range(field: &LikelihoodField) -> f64 {
     field.table_range()
+}
+
+/// `on` of `all` as a share; 1 when nothing was counted (no evidence against the pose).
+fn share(on: usize, all: usize) -> f64 {
+    if all == 0 {
+        1.0
+    } else {
+        on as f64 / all as f64
+    }
 }
 
 /// Angle difference helper for tests and callers: |a − b| wrapped into [0, π].
