@@ -9,6 +9,7 @@ mod errands;
 mod experiment;
 mod experiment_robot;
 mod learn;
+mod learning_curve;
 mod log;
 mod map;
 mod map_build;
@@ -16,6 +17,7 @@ mod map_generate;
 mod map_goals;
 mod map_variant;
 mod model;
+mod online;
 mod plan;
 mod policy;
 mod projection;
@@ -52,6 +54,9 @@ pub enum Command {
     Run(run::RunArgs),
     /// Collect training data: random goals and random expansions, one CSV row per ApproachPoint.
     Collect(collect::CollectArgs),
+    /// PROJ's gain over DEFAULT by the examples learned from: offline (RANDOM collection)
+    /// against online (learning while working), with p-values, a CSV and a plot.
+    LearningCurve(learning_curve::LearningCurveArgs),
     /// Learn a model tree from a data set and print it as rules.
     Learn(learn::LearnArgs),
     /// Show or evaluate a saved model tree.
@@ -89,6 +94,7 @@ pub enum Command {
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Learn(args) => learn::run(args),
+        Command::LearningCurve(args) => learning_curve::run(args),
         Command::Model(args) => model::run(args),
         Command::Map(args) => map::run(args),
         Command::Drive(args) => drive::run(args),

@@ -93,6 +93,8 @@ pub struct RunArgs {
     /// With --projection remote: milliseconds to wait for each answer.
     #[arg(long, default_value_t = 200, value_name = "MS", value_parser = clap::value_parser!(u64).range(1..=60_000))]
     pub projection_timeout: u64,
+    #[command(flatten)]
+    pub learning: super::online::LearnArgs,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -127,6 +129,9 @@ struct Summary<'a> {
     collisions: usize,
     /// Projection statistics (projecting policies only).
     projection: Option<ProjectionReport>,
+    /// `--learn online`: the data set, the examples added, the refits.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    learning: Option<super::online::LearningReport>,
 }
 
 #[derive(Serialize)]
@@ -218,7 +223,23 @@ fn remote_projector(
 }
 
 pub fn run(args: RunArgs) -> anyhow::Result<()> {
-    prepare_out_dir(&args.output.out, &FILES, args.output.force)?;
+    let learning = args.learning.learn.is_some();
+    let mut files = FILES.to_vec();
+    if learning {
+        files.push("model.json");
+        if args.model.is_some() {
+            anyhow::bail!(
+                "--learn online fits its own model from --data; drop --model (or learn offline \
+                 with `appeal learn`)"
+            );
+        }
+        if args.asynchronous || args.projection == ProjectionAt::Remote {
+            anyhow::bail!(
+                "--learn online projects synchronously here; drop --async and --projection remote"
+            );
+        }
+    }
+    prepare_out_dir(&args.output.out, &files, args.output.force)?;
     let scenario = args.scenario.load()?;
     let sequence = match &args.visit {
         Some(list) => super::errands::visit_sequence(
@@ -251,14 +272,20 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         }
         _ => (None, None),
     };
-    let policy = super::policy::build_with(
-        &args.policy,
-        args.model.as_deref().filter(|_| !ordered_only),
-        &scenario,
-        args.seed.seed,
-        mode,
-        projector,
-    )?;
+    let mut online = args
+        .learning
+        .start(args.policy, &scenario, args.seed.seed)?;
+    let policy: Box<dyn appeal_agent::ExpansionPolicy> = match &online {
+        Some(o) => Box::new(o.handle.clone()),
+        None => super::policy::build_with(
+            &args.policy,
+            args.model.as_deref().filter(|_| !ordered_only),
+            &scenario,
+            args.seed.seed,
+            mode,
+            projector,
+        )?,
+    };
 
     // Faults into the simulator, drawn from --seed and the sequence as a stress episode draws
     // them; recorded with the run.
@@ -303,6 +330,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
             .progress_chars("=> "),
     );
     bar.set_prefix(args.policy.to_string());
+    let mut persist_error = None;
     let on_task = |r: &TaskReport| {
         bar.println(format!(
             "{:>12}  {:>7.1} s  {:>3} ApproachPoints  {}",
@@ -312,6 +340,13 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
             r.outcome.label()
         ));
         bar.inc(1);
+        // The task's examples go to the data set as it ends (a kill loses the running task's).
+        if let Some(o) = online.as_mut()
+            && persist_error.is_none()
+            && let Err(e) = o.persist()
+        {
+            persist_error = Some(e);
+        }
     };
     let seed = args.seed.seed;
     let options = MissionOptions::default();
@@ -364,6 +399,12 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         }
     };
     bar.finish_and_clear();
+    if let Some(e) = persist_error {
+        return Err(e);
+    }
+    if let Some(o) = online.as_mut() {
+        o.persist()?;
+    }
     for f in &result.faults {
         let end = f.ended.map_or("on".to_owned(), |e| format!("{e:.1} s"));
         println!(
@@ -383,7 +424,18 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         recoveries: result.reports.iter().map(|r| r.recoveries).sum(),
         collisions: result.collisions,
         projection: result.policy_stats.as_ref().map(ProjectionReport::new),
+        learning: online.as_ref().map(|o| o.report()),
     };
+    if let Some(o) = &online {
+        let path = args.output.out.join("model.json");
+        match o.model_json() {
+            Some(json) => write_file(&path, json)?,
+            // --force: no model was fitted this time, so an earlier run's must not stay.
+            None if path.exists() => std::fs::remove_file(&path)
+                .with_context(|| format!("cannot remove {}", path.display()))?,
+            None => {}
+        }
+    }
     write_file(
         &args.output.out.join("summary.json"),
         serde_json::to_string_pretty(&summary)?,
@@ -448,6 +500,21 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
                 p.remote, p.fallback
             );
         }
+    }
+    if let Some(l) = &summary.learning {
+        println!(
+            "learned online: {} → {} examples in {} ({} added), {} refits, {} of {} decisions \
+             explored; the model in use at the end was fitted on {}",
+            l.examples_before(),
+            l.examples_after(),
+            l.data(),
+            l.examples_added(),
+            l.refits(),
+            l.explored(),
+            l.decisions(),
+            l.model_examples()
+                .map_or("nothing (no model yet)".into(), |n| format!("{n} examples"))
+        );
     }
     println!("wrote {}", args.output.out.display());
     Ok(())

@@ -752,6 +752,7 @@ impl Executive {
         record.failure = failure;
         record.duration = self.now.as_secs_f64() - record.start_time;
         record.end_pose = self.pose;
+        self.expansion.observe(&record);
         events.push(ExecEvent::ApproachFinished(Box::new(record)));
     }
 

@@ -160,6 +160,11 @@ pub trait ExpansionPolicy: Send {
     fn poll(&mut self, _running: &Running<'_>) -> Option<Swap> {
         None
     }
+
+    /// Called when an ApproachPoint ends (whoever chose it), with its execution-log record: a
+    /// policy that learns while the robot works takes its examples from here (the L of APPEAL).
+    /// The record's end is the robot time now.
+    fn observe(&mut self, _record: &crate::log::ApproachRecord) {}
 }
 
 /// The running ApproachPoint, as the policy that chose it sees it while the robot drives.
@@ -201,6 +206,9 @@ impl<P: ExpansionPolicy + ?Sized> ExpansionPolicy for Box<P> {
     }
     fn poll(&mut self, running: &Running<'_>) -> Option<Swap> {
         (**self).poll(running)
+    }
+    fn observe(&mut self, record: &crate::log::ApproachRecord) {
+        (**self).observe(record)
     }
 }
 

@@ -9,7 +9,7 @@
 
 use crate::mission::{MissionError, MissionOptions, run_mission};
 use crate::scenario::Scenario;
-use appeal_agent::{ApproachRecord, FEATURE_NAMES, RandomPolicy};
+use appeal_agent::{ApproachRecord, FEATURE_NAMES, Features, RandomPolicy};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -101,10 +101,7 @@ fn episode(scenario: &Scenario, opts: &CollectOptions, e: u64) -> Result<Episode
         &options,
         |_| {},
     )?;
-    let (ok, failed): (Vec<_>, Vec<_>) = result
-        .approaches
-        .into_iter()
-        .partition(|a| a.failure.is_none());
+    let (ok, failed): (Vec<_>, Vec<_>) = result.approaches.into_iter().partition(is_example);
     Ok(EpisodeOut {
         examples: ok,
         failed_approaches: failed.len(),
@@ -214,10 +211,59 @@ pub fn task_labels(examples: &[ApproachRecord], episodes_of: &[u64]) -> Vec<f64>
         .collect()
 }
 
+/// Whether an executed ApproachPoint is a training example: it succeeded and ran to its end (a
+/// failed one is not data; one swapped for a better plan while driving was cut short, so its
+/// duration is not its expansion's). Collection and online learning both take this rule.
+pub fn is_example(a: &ApproachRecord) -> bool {
+    a.failure.is_none() && a.swapped.is_none()
+}
+
+/// One row of a data set, as `appeal collect` writes it and online learning appends and reads
+/// it back: the episode (a seeded robot run), the task in it, the path features, the expansion
+/// and the measured duration. Written with Rust's shortest round-trip float format, so a row
+/// read back is the row written, bit for bit.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Example {
+    pub episode: u64,
+    pub task: u64,
+    pub features: Features,
+    pub expansion: f64,
+    pub duration: f64,
+}
+
+impl Example {
+    /// The example an executed ApproachPoint of episode `episode` gives.
+    pub fn of(a: &ApproachRecord, episode: u64) -> Self {
+        Example {
+            episode,
+            task: a.task,
+            features: a.features,
+            expansion: a.expansion,
+            duration: a.duration,
+        }
+    }
+
+    fn csv_row(&self) -> Vec<String> {
+        let mut row: Vec<String> = vec![self.episode.to_string(), self.task.to_string()];
+        row.extend(self.features.as_slice().iter().map(|v| format!("{v}")));
+        row.push(format!("{}", self.expansion));
+        row.push(format!("{}", self.duration));
+        row
+    }
+}
+
 /// The examples as a learning data set: the path features and the expansion, predicting the
 /// measured duration (the episode and task ids are not features; see [`EPISODE_COLUMN`]).
 pub fn dataset(
     examples: &[ApproachRecord],
+) -> Result<appeal_learn::Dataset, appeal_learn::LearnError> {
+    let rows: Vec<Example> = examples.iter().map(|a| Example::of(a, 0)).collect();
+    examples_dataset(&rows)
+}
+
+/// [`dataset`] of data-set rows.
+pub fn examples_dataset(
+    examples: &[Example],
 ) -> Result<appeal_learn::Dataset, appeal_learn::LearnError> {
     let header = csv_header();
     let (target, names) = header[2..].split_last().expect("non-empty header");
@@ -265,16 +311,111 @@ pub fn write_csv(
             ),
         ));
     }
+    let rows: Vec<Example> = examples
+        .iter()
+        .zip(episodes_of)
+        .map(|(a, &e)| Example::of(a, e))
+        .collect();
+    write_examples(&rows, true, out)
+}
+
+/// Writes data-set rows as CSV, with the header of [`csv_header`] first when `header`.
+pub fn write_examples(rows: &[Example], header: bool, out: impl Write) -> std::io::Result<()> {
     let mut w = csv::Writer::from_writer(out);
-    w.write_record(csv_header())?;
-    for (a, e) in examples.iter().zip(episodes_of) {
-        let mut row: Vec<String> = vec![e.to_string(), a.task.to_string()];
-        row.extend(a.features.as_slice().iter().map(|v| format!("{v}")));
-        row.push(format!("{}", a.expansion));
-        row.push(format!("{}", a.duration));
-        w.write_record(&row)?;
+    if header {
+        w.write_record(csv_header())?;
+    }
+    for r in rows {
+        w.write_record(r.csv_row())?;
     }
     w.flush()
+}
+
+/// Reads a data set written by [`write_csv`] or [`append_examples`] (the one parser of the
+/// format): the header must be exactly [`csv_header`], every cell a finite number (errors name
+/// the file, line and column), `Episode` and `Task` whole numbers. A file of the header alone
+/// holds no examples.
+pub fn read_examples(path: &std::path::Path) -> Result<Vec<Example>, appeal_learn::LearnError> {
+    use appeal_learn::LearnError;
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|source| LearnError::Io {
+        file: file.clone(),
+        action: "cannot read the data set",
+        source,
+    })?;
+    let expected = csv_header();
+    let mut lines = text.lines().filter(|l| !l.trim().is_empty());
+    let first = lines.next().unwrap_or("");
+    let found: Vec<&str> = first.split(',').map(str::trim).collect();
+    if let Some(j) = (0..expected.len().max(found.len()))
+        .find(|&j| found.get(j).copied() != expected.get(j).copied())
+    {
+        return Err(LearnError::Header {
+            file,
+            line: Some(1),
+            message: format!(
+                "column {} is `{}` where a data set of `appeal collect` has `{}` (the header is \
+                 {})",
+                j + 1,
+                found.get(j).copied().unwrap_or("nothing"),
+                expected.get(j).copied().unwrap_or("nothing"),
+                expected.join(",")
+            ),
+        });
+    }
+    if lines.next().is_none() {
+        return Ok(Vec::new());
+    }
+    let data = appeal_learn::Dataset::from_csv_reader(
+        text.as_bytes(),
+        &file,
+        &appeal_learn::ReadOptions::target("Duration"),
+    )?;
+    let whole = |v: f64, i: usize, column: &str| {
+        if v >= 0.0 && v.fract() == 0.0 && v < 2f64.powi(53) {
+            Ok(v as u64)
+        } else {
+            Err(LearnError::InvalidData(format!(
+                "{file}: row {} (line {}): column {column} is {v}, not a whole number",
+                i + 1,
+                i + 2
+            )))
+        }
+    };
+    (0..data.len())
+        .map(|i| {
+            let r = data.row(i);
+            let mut features = [0.0; appeal_agent::FEATURE_COUNT];
+            features.copy_from_slice(&r[2..2 + appeal_agent::FEATURE_COUNT]);
+            Ok(Example {
+                episode: whole(r[0], i, EPISODE_COLUMN)?,
+                task: whole(r[1], i, TASK_COLUMN)?,
+                features: Features(features),
+                expansion: r[2 + appeal_agent::FEATURE_COUNT],
+                duration: data.target()[i],
+            })
+        })
+        .collect()
+}
+
+/// Appends rows to the data set at `path` (created with its header when missing), atomically:
+/// the file's bytes as they are, then the new rows, go to a temporary file that is synced and
+/// renamed over it (see [`crate::atomic`]). What was there is kept byte for byte; a kill leaves
+/// the old file or the longer one, never a torn row.
+pub fn append_examples(path: &std::path::Path, rows: &[Example]) -> std::io::Result<()> {
+    let mut bytes = match std::fs::read(path) {
+        Ok(b) => b,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Vec::new(),
+        Err(e) => return Err(e),
+    };
+    let header = bytes.iter().all(u8::is_ascii_whitespace);
+    if header {
+        bytes.clear();
+    } else if bytes.last() != Some(&b'\n') {
+        bytes.push(b'\n');
+    }
+    write_examples(rows, header, &mut bytes)?;
+    crate::atomic::write_atomic(path, bytes)
 }
 
 #[cfg(test)]

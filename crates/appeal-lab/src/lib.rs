@@ -7,6 +7,8 @@
 //!   control loop ([`appeal_agent::run`]); [`drive_mission`] takes any [`appeal_core::Robot`].
 //! - [`atomic`]: every output file is written whole or not at all.
 //! - [`collect`]: training data from RANDOM expansions between random goals.
+//! - [`online`]: learning while working — examples from every ApproachPoint, refits in robot
+//!   time, ε-greedy exploration (the L of APPEAL); [`learning_curve`] measures what it buys.
 //! - [`errands`]: delivery rounds ordered as given, by nearest neighbour or by projected time, and
 //!   their comparison on the simulator.
 //! - [`experiment`]: the paper's experiments — collect, learn, evaluate, test, report.
@@ -24,7 +26,9 @@ pub mod errands;
 pub mod experiment;
 pub mod fault_stats;
 pub mod faults;
+pub mod learning_curve;
 pub mod mission;
+pub mod online;
 pub mod pictures;
 pub mod scenario;
 #[warn(missing_docs)]

@@ -206,3 +206,118 @@ pub fn reliability_chart(
     }
     Ok(img)
 }
+
+/// One point of a learning curve: at `x` (> 0, drawn on a log scale) the value `y` with its
+/// interval `[lo, hi]`; `significant` points are drawn filled, the others hollow.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CurvePoint {
+    pub x: f64,
+    pub y: f64,
+    pub lo: f64,
+    pub hi: f64,
+    pub significant: bool,
+}
+
+/// A learning curve: for each series (e.g. "offline (RANDOM)", "online"), a value against a
+/// count on a log scale (e.g. PROJ's gain over DEFAULT against the examples learned from), each
+/// point with its interval, and a line at y = 0.
+pub fn learning_curve_chart(
+    title: &str,
+    x_desc: &str,
+    y_desc: &str,
+    series: &[(String, Vec<CurvePoint>)],
+    size: (u32, u32),
+) -> Result<RgbImage, VizError> {
+    let bad = |reason: String| VizError::BadChart {
+        chart: title.to_string(),
+        reason,
+    };
+    let points: Vec<&CurvePoint> = series.iter().flat_map(|(_, p)| p).collect();
+    if points.is_empty() {
+        return Err(bad("there are no points to draw".into()));
+    }
+    if let Some(p) = points.iter().find(|p| {
+        !(p.x > 0.0 && p.x.is_finite() && [p.y, p.lo, p.hi].iter().all(|v| v.is_finite()))
+    }) {
+        return Err(bad(format!(
+            "a point at x = {} has a non-positive x or a non-finite value",
+            p.x
+        )));
+    }
+    let lx = |x: f64| x.log10();
+    let (x0, x1) = points.iter().fold((f64::MAX, f64::MIN), |(a, b), p| {
+        (a.min(lx(p.x)), b.max(lx(p.x)))
+    });
+    let (y0, y1) = points
+        .iter()
+        .fold((0.0f64, 0.0f64), |(a, b), p| (a.min(p.lo), b.max(p.hi)));
+    let pad_x = ((x1 - x0) * 0.08).max(0.1);
+    let pad_y = ((y1 - y0) * 0.1).max(1.0);
+    let (w, h) = (size.0.clamp(200, 8000), size.1.clamp(150, 8000));
+    font::ensure_registered();
+    let mut img = RgbImage::from_pixel(w, h, image::Rgb([255, 255, 255]));
+    {
+        let text = (h / 28).clamp(12, 40);
+        let root = BitMapBackend::with_buffer(&mut img, (w, h)).into_drawing_area();
+        let err = |e: DrawingAreaErrorKind<_>| VizError::draw("a learning curve", e);
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, (font::FAMILY, text as f64 * 1.3))
+            .margin(text)
+            .x_label_area_size(text * 3)
+            .y_label_area_size(text * 4)
+            .build_cartesian_2d(x0 - pad_x..x1 + pad_x, y0 - pad_y..y1 + pad_y)
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc(x_desc)
+            .y_desc(y_desc)
+            .x_label_formatter(&|v| format!("{:.0}", 10f64.powf(*v)))
+            .label_style((font::FAMILY, text as f64))
+            .axis_desc_style((font::FAMILY, text as f64))
+            .draw()
+            .map_err(err)?;
+        chart
+            .draw_series(LineSeries::new(
+                [(x0 - pad_x, 0.0), (x1 + pad_x, 0.0)],
+                RGBColor(150, 150, 150).stroke_width(1),
+            ))
+            .map_err(err)?;
+        let r = (text / 3).max(3);
+        for (i, (name, points)) in series.iter().enumerate() {
+            let c = palette::SERIES[i % palette::SERIES.len()].plotters();
+            chart
+                .draw_series(LineSeries::new(
+                    points.iter().map(|p| (lx(p.x), p.y)),
+                    c.stroke_width(2),
+                ))
+                .map_err(err)?
+                .label(name.as_str())
+                .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], c.stroke_width(2)));
+            chart
+                .draw_series(points.iter().map(|p| {
+                    PathElement::new([(lx(p.x), p.lo), (lx(p.x), p.hi)], c.stroke_width(1))
+                }))
+                .map_err(err)?;
+            chart
+                .draw_series(points.iter().map(|p| {
+                    let style = if p.significant {
+                        c.filled()
+                    } else {
+                        c.stroke_width(2)
+                    };
+                    Circle::new((lx(p.x), p.y), r, style)
+                }))
+                .map_err(err)?;
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .background_style(WHITE.mix(0.9))
+            .border_style(BLACK)
+            .label_font((font::FAMILY, text as f64))
+            .draw()
+            .map_err(err)?;
+        root.present().map_err(err)?;
+    }
+    Ok(img)
+}

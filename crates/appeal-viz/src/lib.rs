@@ -21,7 +21,7 @@ pub mod font;
 pub mod layers;
 mod picture;
 
-pub use charts::{Bar, bar_chart_with_errors, reliability_chart};
+pub use charts::{Bar, CurvePoint, bar_chart_with_errors, learning_curve_chart, reliability_chart};
 pub use colour::{Colour, palette, viridis};
 pub use error::VizError;
 pub use layers::{ClearanceStyle, clearance_layer, occupancy_layer, segmentation_layer};

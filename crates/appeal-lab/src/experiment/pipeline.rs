@@ -62,6 +62,8 @@ pub enum ExperimentError {
     TooFewExamples(usize),
     #[error("checkpoint: {0}")]
     Checkpoint(#[from] CheckpointError),
+    #[error(transparent)]
+    Online(#[from] Box<crate::online::OnlineError>),
     #[error(
         "the experiment evaluates on a robot in another process (`evaluate.robot`) and nobody \
          said how to start it here: run it with `appeal experiment`"

@@ -1,0 +1,557 @@
+//! Learning while working: the L of APPEAL.
+//!
+//! Offline, the robot first collects thousands of ApproachPoints with RANDOM expansions and then
+//! learns its cost model (`appeal collect`, `appeal learn`). Online, it learns from the work it is
+//! doing: every ApproachPoint that ends becomes an example (the same rows, by the same rule
+//! [`is_example`], as a collection), the model is refitted every [`OnlineConfig::refit_every`]
+//! examples while the robot drives, and the new model is swapped in between two ApproachPoints.
+//! Until the first model exists the robot expands by DEFAULT.
+//!
+//! **Background in robot time.** A refit is asked for when the `refit_every`-th example since
+//! the last one arrives, at robot time `t`, on all examples so far. It runs on a thread (the
+//! robot does not wait for it), but its model counts as ready only at `t + n ×`
+//! [`OnlineConfig::seconds_per_example`] of robot time (`n` examples: the fit's cost, as
+//! projection's cost is its nodes × `seconds_per_node`), and is swapped in at the first decision
+//! (MDPgoto expansion) after that; if the thread is not done by then, the decision waits for it.
+//! So which model decides what is a function of robot time alone, and the same seed gives the same
+//! run bit for bit, however fast the computer (the scheme of `proj:async`).
+//!
+//! **Exploration.** A policy that always takes what its model thinks best never learns about the
+//! expansions it does not take, and a model fitted on its own choices is wrong exactly where it
+//! would have to be right to change its mind. So at every decision, with probability
+//! [`OnlineConfig::explore`] (ε-greedy, default 0.1), the expansion is drawn uniformly instead,
+//! from a seeded stream drawn at every decision whether it explores or not.
+//!
+//! **The fit.** Every refit fits a model tree on all examples with the given parameters (`appeal
+//! learn`'s defaults for `appeal run`, the experiment's `[learn]` in a learning curve), with no
+//! examples held out: the robot uses what it has. An online model therefore has no calibrated
+//! prediction intervals (it claims none, see `appeal_learn::Intervals`); `appeal learn` on the
+//! data set gives the held-out figures.
+
+use crate::collect::{Example, examples_dataset, is_example};
+use appeal_agent::{
+    ApproachRecord, Choice, CostModel, ExpansionPolicy, LearnedModel, PolicySpec, PolicyStats,
+    ProjectionMode, Situation, World,
+    expansion::{Running, Swap},
+};
+use appeal_learn::{LearnError, ModelTree, ModelTreeParams};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+use std::sync::{Arc, Mutex, MutexGuard};
+use std::thread::JoinHandle;
+use std::time::Duration;
+
+/// How the robot learns while it works.
+#[derive(Clone, Debug)]
+pub struct OnlineConfig {
+    /// Refit after this many new examples (≥ 1).
+    pub refit_every: usize,
+    /// ε: the chance each decision takes a uniformly drawn expansion instead (0 ≤ ε ≤ 1).
+    pub explore: f64,
+    /// Robot seconds a refit takes per example it is fitted on (≥ 0): when its model is ready.
+    pub seconds_per_example: f64,
+    /// Seed of the exploration stream.
+    pub seed: u64,
+    /// How each refit fits its model tree.
+    pub params: ModelTreeParams,
+}
+
+/// The default ε.
+pub const DEFAULT_EXPLORE: f64 = 0.1;
+/// The default number of new examples between refits.
+pub const DEFAULT_REFIT_EVERY: usize = 100;
+/// The default robot-time cost of a refit per example, s: fitting 7000 examples takes about
+/// 0.15 s here (release build, 2 cores), times 50 for a robot's on-board computer, the factor of
+/// `projection.seconds_per_node` (a stated assumption): 7000 examples → 7.5 s.
+pub const DEFAULT_SECONDS_PER_EXAMPLE: f64 = 1e-3;
+
+impl OnlineConfig {
+    /// The defaults with `seed` and `params`.
+    pub fn new(seed: u64, params: ModelTreeParams) -> Self {
+        OnlineConfig {
+            refit_every: DEFAULT_REFIT_EVERY,
+            explore: DEFAULT_EXPLORE,
+            seconds_per_example: DEFAULT_SECONDS_PER_EXAMPLE,
+            seed,
+            params,
+        }
+    }
+
+    /// Checks the ranges; the error names the option.
+    pub fn validate(&self) -> Result<(), OnlineError> {
+        let bad = |field: &'static str, value: String, expected: &'static str| {
+            Err(OnlineError::Config {
+                field,
+                value,
+                expected,
+            })
+        };
+        if self.refit_every == 0 {
+            return bad("refit-every", "0".into(), "at least 1 example");
+        }
+        if !(0.0..=1.0).contains(&self.explore) {
+            return bad("explore", self.explore.to_string(), "a share in [0, 1]");
+        }
+        if !(self.seconds_per_example.is_finite() && self.seconds_per_example >= 0.0) {
+            return bad(
+                "refit-cost",
+                self.seconds_per_example.to_string(),
+                "a finite number of seconds ≥ 0",
+            );
+        }
+        Ok(())
+    }
+}
+
+/// Why online learning could not start.
+#[derive(Debug, thiserror::Error)]
+pub enum OnlineError {
+    #[error("--{field} {value}: expected {expected}")]
+    Config {
+        field: &'static str,
+        value: String,
+        expected: &'static str,
+    },
+    #[error("learning while working: {0}")]
+    Learn(#[from] LearnError),
+    #[error("the online model: {0}")]
+    Model(#[from] appeal_agent::ModelError),
+    #[error("building {method}: {source}")]
+    Policy {
+        method: PolicySpec,
+        source: appeal_agent::PolicyError,
+    },
+}
+
+/// One refit, as it happened.
+#[derive(Clone, Debug, Serialize)]
+pub struct Refit {
+    /// Examples it was fitted on (the first `examples` of the data set).
+    pub examples: usize,
+    /// Robot time it was asked for and its model was ready, s (on the learner's clock: robot
+    /// time summed over the episodes it worked).
+    pub asked: f64,
+    pub ready: f64,
+    /// When it was swapped in, s; none when the work ended first or the fit failed.
+    pub swapped: Option<f64>,
+    /// The tree's rules (leaves), when it was fitted.
+    pub rules: Option<usize>,
+    /// Why the fit failed (the robot kept the model it had).
+    pub error: Option<String>,
+    /// The fitted tree.
+    #[serde(skip)]
+    pub tree: Option<Arc<ModelTree>>,
+}
+
+/// A refit on its way.
+struct Pending {
+    refit: usize,
+    ready: Duration,
+    job: JoinHandle<Result<ModelTree, LearnError>>,
+}
+
+/// The robot learning while it works. Share it as a [`LearnerHandle`]: one clone is the
+/// executive's expansion policy, another lets the caller take the new examples (to append them
+/// to the data set) and read the refits.
+pub struct OnlineLearner {
+    base: PolicySpec,
+    world: Arc<World>,
+    config: OnlineConfig,
+    rng: ChaCha8Rng,
+    /// Every example: those the robot started with, then the new ones.
+    examples: Vec<Example>,
+    /// How many of `examples` the caller has not taken yet ([`OnlineLearner::take_new`]).
+    untaken: usize,
+    /// When each new example ended, s on the learner's clock (the examples it started with have
+    /// none).
+    learned_at: Vec<f64>,
+    /// The episode new examples are filed under.
+    episode: u64,
+    /// Robot time of the episode's start on the learner's clock.
+    offset: Duration,
+    /// Examples when the last refit was asked for (or the model the robot started with fitted).
+    fitted_at: usize,
+    pending: Option<Pending>,
+    /// The policy deciding now: DEFAULT until a model exists, then `base` with the newest model.
+    inner: Box<dyn ExpansionPolicy>,
+    model: Option<Arc<ModelTree>>,
+    /// Whether the last decision explored (the inner policy did not choose it).
+    explored_last: bool,
+    refits: Vec<Refit>,
+    decisions: u64,
+    explored: u64,
+    /// The statistics of the inner policies swapped out.
+    retired: Option<PolicyStats>,
+}
+
+/// An [`OnlineLearner`] shared between the executive and its caller.
+#[derive(Clone)]
+pub struct LearnerHandle(Arc<Mutex<OnlineLearner>>);
+
+impl OnlineLearner {
+    /// A learner that decides by `base` (DEFAULT until it has a model) and starts from
+    /// `examples` (an earlier run's data set; new examples are filed under `episode`). With at
+    /// least `refit_every` examples it fits its first model now, before the robot moves, so a
+    /// run with the same data set starts where the last one stopped.
+    pub fn new(
+        base: PolicySpec,
+        world: &Arc<World>,
+        config: OnlineConfig,
+        examples: Vec<Example>,
+        episode: u64,
+    ) -> Result<Self, OnlineError> {
+        config.validate()?;
+        let mut learner = OnlineLearner {
+            base,
+            world: Arc::clone(world),
+            rng: ChaCha8Rng::seed_from_u64(config.seed),
+            untaken: 0,
+            learned_at: Vec::new(),
+            episode,
+            offset: Duration::ZERO,
+            fitted_at: 0,
+            pending: None,
+            inner: PolicySpec::Default
+                .build(world, 0, None, ProjectionMode::Synchronous)
+                .map_err(|source| OnlineError::Policy {
+                    method: PolicySpec::Default,
+                    source,
+                })?,
+            model: None,
+            explored_last: false,
+            refits: Vec::new(),
+            decisions: 0,
+            explored: 0,
+            retired: None,
+            examples,
+            config,
+        };
+        if !base.needs_model() {
+            learner.inner = learner.build(None)?;
+        }
+        if learner.examples.len() >= learner.config.refit_every {
+            let tree = learner
+                .config
+                .params
+                .fit(&examples_dataset(&learner.examples)?)?;
+            learner.fitted_at = learner.examples.len();
+            learner.refits.push(Refit {
+                examples: learner.examples.len(),
+                asked: 0.0,
+                ready: 0.0,
+                swapped: Some(0.0),
+                rules: Some(tree.n_leaves()),
+                error: None,
+                tree: None,
+            });
+            learner.install(tree, 0)?;
+        }
+        Ok(learner)
+    }
+
+    /// Shares it.
+    pub fn into_handle(self) -> LearnerHandle {
+        LearnerHandle(Arc::new(Mutex::new(self)))
+    }
+
+    fn build(
+        &self,
+        model: Option<Arc<dyn CostModel>>,
+    ) -> Result<Box<dyn ExpansionPolicy>, OnlineError> {
+        let seed = crate::collect::derive_seed(self.config.seed, 1);
+        self.base
+            .build(&self.world, seed, model, ProjectionMode::Synchronous)
+            .map_err(|source| OnlineError::Policy {
+                method: self.base,
+                source,
+            })
+    }
+
+    /// Swaps `tree` in (refit number `refit`): the base policy with it decides from now on.
+    fn install(&mut self, tree: ModelTree, refit: usize) -> Result<(), OnlineError> {
+        let tree = Arc::new(tree.with_target_unit(Some("s".into())));
+        let source = format!(
+            "learned online from {} examples",
+            self.refits[refit].examples
+        );
+        let model: Arc<dyn CostModel> =
+            Arc::new(LearnedModel::from_tree((*tree).clone(), &source)?);
+        let inner = self.build(Some(model))?;
+        let old = std::mem::replace(&mut self.inner, inner);
+        if let Some(s) = old.stats() {
+            self.retired = Some(match self.retired.take() {
+                Some(r) => plus(r, s),
+                None => s,
+            });
+        }
+        self.refits[refit].tree = Some(Arc::clone(&tree));
+        self.model = Some(tree);
+        Ok(())
+    }
+
+    /// Starts a refit at robot time `now` (learner's clock) when enough new examples came.
+    fn maybe_refit(&mut self, now: Duration) {
+        if self.pending.is_some() || self.examples.len() < self.fitted_at + self.config.refit_every
+        {
+            return;
+        }
+        let n = self.examples.len();
+        self.fitted_at = n;
+        let cost = Duration::from_secs_f64(n as f64 * self.config.seconds_per_example);
+        let params = self.config.params.clone();
+        let data = examples_dataset(&self.examples);
+        let job = std::thread::spawn(move || params.fit(&data?));
+        self.refits.push(Refit {
+            examples: n,
+            asked: now.as_secs_f64(),
+            ready: (now + cost).as_secs_f64(),
+            swapped: None,
+            rules: None,
+            error: None,
+            tree: None,
+        });
+        self.pending = Some(Pending {
+            refit: self.refits.len() - 1,
+            ready: now + cost,
+            job,
+        });
+    }
+
+    /// At a decision at robot time `now`: the pending refit's model, when it is ready by then.
+    fn swap_if_ready(&mut self, now: Duration) {
+        if self.pending.as_ref().is_none_or(|p| p.ready > now) {
+            return;
+        }
+        let p = self.pending.take().expect("checked");
+        let fitted = p
+            .job
+            .join()
+            .unwrap_or_else(|_| Err(LearnError::InvalidData("the refit thread panicked".into())));
+        let result = fitted.map_err(OnlineError::from).and_then(|tree| {
+            let rules = tree.n_leaves();
+            self.install(tree, p.refit).map(|()| rules)
+        });
+        match result {
+            Ok(rules) => {
+                self.refits[p.refit].rules = Some(rules);
+                self.refits[p.refit].swapped = Some(now.as_secs_f64());
+            }
+            Err(e) => self.refits[p.refit].error = Some(e.to_string()),
+        }
+        self.maybe_refit(now);
+    }
+
+    /// A new episode (a fresh robot run whose clock starts at 0) that starts `offset` into the
+    /// learner's clock; its examples are filed under `episode`. For work split over missions.
+    pub fn begin_episode(&mut self, episode: u64, offset: Duration) {
+        self.episode = episode;
+        self.offset = offset;
+    }
+
+    /// The examples not yet taken, in order (to append to the data set); taken once.
+    pub fn take_new(&mut self) -> Vec<Example> {
+        let from = self.examples.len() - self.untaken;
+        self.untaken = 0;
+        self.examples[from..].to_vec()
+    }
+
+    /// Every example: the ones it started with and the new ones.
+    pub fn examples(&self) -> &[Example] {
+        &self.examples
+    }
+
+    /// When each new example ended, s on the learner's clock, in order.
+    pub fn learned_at(&self) -> &[f64] {
+        &self.learned_at
+    }
+
+    /// The model deciding now, if any.
+    pub fn model(&self) -> Option<&Arc<ModelTree>> {
+        self.model.as_ref()
+    }
+
+    /// The refits so far (the first is the model fitted at the start when there was data).
+    pub fn refits(&self) -> &[Refit] {
+        &self.refits
+    }
+
+    /// Decisions taken, and how many of them explored.
+    pub fn decisions(&self) -> (u64, u64) {
+        (self.decisions, self.explored)
+    }
+}
+
+impl LearnerHandle {
+    /// The learner, locked (the executive only holds it within one of its calls).
+    pub fn lock(&self) -> MutexGuard<'_, OnlineLearner> {
+        self.0.lock().unwrap_or_else(|e| e.into_inner())
+    }
+}
+
+/// The sum of two policies' statistics.
+fn plus(mut a: PolicyStats, b: PolicyStats) -> PolicyStats {
+    a.decisions += b.decisions;
+    a.searches += b.searches;
+    a.nodes += b.nodes;
+    a.micros.extend(b.micros);
+    a.used += b.used;
+    a.late += b.late;
+    a.stale += b.stale;
+    a.swaps += b.swaps;
+    a.remote += b.remote;
+    a.fallback += b.fallback;
+    a
+}
+
+impl ExpansionPolicy for LearnerHandle {
+    fn name(&self) -> String {
+        format!("{}-ONLINE", self.lock().base)
+    }
+
+    fn choose(&mut self, s: &Situation<'_>) -> Choice {
+        let mut l = self.lock();
+        let now = l.offset + s.now;
+        l.swap_if_ready(now);
+        l.decisions += 1;
+        let draw: f64 = l.rng.random();
+        let pick = l.rng.random_range(0..s.candidates.len());
+        l.explored_last = draw < l.config.explore;
+        if l.explored_last {
+            l.explored += 1;
+            Choice::plain(pick)
+        } else {
+            l.inner.choose(s)
+        }
+    }
+
+    fn stats(&self) -> Option<PolicyStats> {
+        let l = self.lock();
+        match (l.retired.clone(), l.inner.stats()) {
+            (Some(a), Some(b)) => Some(plus(a, b)),
+            (a, b) => a.or(b),
+        }
+    }
+
+    fn poll(&mut self, running: &Running<'_>) -> Option<Swap> {
+        let mut l = self.lock();
+        if l.explored_last {
+            return None;
+        }
+        l.inner.poll(running)
+    }
+
+    fn observe(&mut self, record: &ApproachRecord) {
+        let mut l = self.lock();
+        l.inner.observe(record);
+        if !is_example(record) {
+            return;
+        }
+        let example = Example::of(record, l.episode);
+        l.examples.push(example);
+        l.untaken += 1;
+        let now = l.offset + Duration::from_secs_f64(record.start_time + record.duration);
+        l.learned_at.push(now.as_secs_f64());
+        l.maybe_refit(now);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use appeal_agent::Features;
+
+    fn world() -> Arc<World> {
+        let scenario = crate::Scenario::generated(
+            1,
+            appeal_sim::SimConfig::default(),
+            appeal_agent::AgentConfig::default(),
+        )
+        .unwrap();
+        Arc::clone(&scenario.world)
+    }
+
+    fn example(i: usize) -> Example {
+        let len = 0.5 + (i % 7) as f64 * 0.5;
+        let mut f = [0.0; appeal_agent::FEATURE_COUNT];
+        f[0] = len;
+        f[1] = (i % 3) as f64 * 0.1;
+        Example {
+            episode: (i / 10) as u64,
+            task: (i % 10) as u64,
+            features: Features(f),
+            expansion: [1.0, 2.0, 4.0][i % 3],
+            duration: 1.0 + 2.0 * len + 0.01 * (i % 5) as f64,
+        }
+    }
+
+    #[test]
+    fn bad_options_are_named() {
+        let mut c = OnlineConfig::new(1, ModelTreeParams::default());
+        c.explore = 1.5;
+        assert!(
+            c.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("--explore 1.5")
+        );
+        c.explore = 0.1;
+        c.refit_every = 0;
+        assert!(
+            c.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("--refit-every")
+        );
+        c.refit_every = 5;
+        c.seconds_per_example = f64::NAN;
+        assert!(
+            c.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("--refit-cost")
+        );
+    }
+
+    #[test]
+    fn starts_from_its_data_and_refits_in_robot_time() {
+        let w = world();
+        let mut c = OnlineConfig::new(3, ModelTreeParams::default());
+        c.refit_every = 20;
+        c.seconds_per_example = 0.5;
+        // Too few examples for a model: DEFAULT decides, no refit yet.
+        let few: Vec<Example> = (0..10).map(example).collect();
+        let l = OnlineLearner::new(PolicySpec::Proj(None), &w, c.clone(), few, 1).unwrap();
+        assert!(l.model().is_none() && l.refits().is_empty());
+        let h = l.into_handle();
+        assert_eq!(ExpansionPolicy::name(&h), "PROJ-ONLINE");
+        // Enough: fitted before the robot moves.
+        let many: Vec<Example> = (0..40).map(example).collect();
+        let l = OnlineLearner::new(PolicySpec::Proj(None), &w, c.clone(), many, 4).unwrap();
+        assert_eq!(l.refits().len(), 1);
+        assert_eq!(l.refits()[0].examples, 40);
+        assert!(l.model().is_some());
+        let mut l = l;
+        // 20 new examples at robot time 100 s: a refit on 60, ready 30 s later.
+        for i in 0..20 {
+            l.examples.push(example(100 + i));
+            l.untaken += 1;
+        }
+        l.maybe_refit(Duration::from_secs(100));
+        assert_eq!(l.refits().len(), 2);
+        assert_eq!((l.refits()[1].asked, l.refits()[1].ready), (100.0, 130.0));
+        let first = Arc::clone(l.model().unwrap());
+        l.swap_if_ready(Duration::from_secs(129));
+        assert!(
+            Arc::ptr_eq(l.model().unwrap(), &first),
+            "not ready before 130 s"
+        );
+        l.swap_if_ready(Duration::from_secs(130));
+        assert_eq!(l.refits()[1].swapped, Some(130.0));
+        assert!(!Arc::ptr_eq(l.model().unwrap(), &first));
+        let new = l.take_new();
+        assert_eq!(new.len(), 20);
+        assert!(l.take_new().is_empty());
+        assert_eq!(l.examples().len(), 60);
+    }
+}
