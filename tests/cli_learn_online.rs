@@ -184,7 +184,19 @@ fn a_data_set_that_is_not_one_is_named_and_left_alone() {
     assert!(!t.contains("panicked"), "{t}");
     assert_eq!(std::fs::read_to_string(&bad).unwrap(), csv);
     // Bad options are named too.
-    let o = learn(&dir.path().join("new.csv"), &out, &["--explore", "1.5"]);
+    let new = dir.path().join("new.csv");
+    let o = appeal(&[
+        "run",
+        "--learn",
+        "online",
+        "--data",
+        new.to_str().unwrap(),
+        "--explore",
+        "1.5",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     assert!(text(&o).contains("--explore 1.5"), "{}", text(&o));
-    assert!(!dir.path().join("new.csv").exists());
+    assert!(!new.exists());
 }

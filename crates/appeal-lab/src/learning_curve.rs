@@ -585,3 +585,67 @@ pub fn curve_png(curve: &Curve) -> Result<Vec<u8>, appeal_viz::VizError> {
     )?;
     appeal_viz::png_bytes(&img)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_tiny_curve_has_both_arms_and_what_each_point_used() {
+        let config = ExperimentConfig::parse(
+            r#"
+name = "tiny"
+seed = 4
+[scenario]
+tour = ["g0", "g2"]
+[collect]
+examples = 40
+tasks_per_episode = 2
+[evaluate]
+methods = ["default", "proj"]
+runs = 2
+[stats]
+resamples = 99
+"#,
+            std::path::Path::new("tiny.toml"),
+        )
+        .unwrap();
+        let opts = CurveOptions {
+            points: vec![0, 12, 30],
+            runs: None,
+            refit_every: 10,
+            explore: 0.2,
+            seconds_per_example: 0.01,
+        };
+        let curve = learning_curve(&config, &opts, &|_| {}).unwrap();
+        assert_eq!(curve.rows.len(), 6);
+        assert!(curve.online_examples >= 30 && curve.online_tasks > 0);
+        assert!(!curve.refits.is_empty());
+        assert_eq!(curve.refits[0].examples, 10);
+        for r in &curve.rows {
+            // No model: PROJ is DEFAULT, the same tours, no gain.
+            if r.model_examples == 0 {
+                assert_eq!((r.gain, r.proj_seconds), (0.0, r.default_seconds), "{r:?}");
+            }
+            assert!(r.model_examples <= r.examples, "{r:?}");
+            assert!((0.0..=1.0).contains(&r.p) && r.compared > 0);
+        }
+        // Offline at n is fitted on n; online at 30 uses a model fitted on fewer (refits every
+        // 10, in use only once ready).
+        let at = |arm, n| {
+            curve
+                .rows
+                .iter()
+                .find(|r| r.arm == arm && r.examples == n)
+                .unwrap()
+        };
+        assert_eq!(at(Arm::Offline, 30).model_examples, 30);
+        let online = at(Arm::Online, 30);
+        assert!((10..30).contains(&online.model_examples), "{online:?}");
+        assert!(at(Arm::Online, 12).tasks <= online.tasks);
+        let csv = curve.to_csv();
+        assert!(csv.starts_with("arm,examples,model_examples,tasks,"));
+        assert_eq!(csv.lines().count(), 7);
+        assert!(!curve_png(&curve).unwrap().is_empty());
+    }
+}

@@ -61,9 +61,11 @@ pub struct OnlineConfig {
 pub const DEFAULT_EXPLORE: f64 = 0.1;
 /// The default number of new examples between refits.
 pub const DEFAULT_REFIT_EVERY: usize = 100;
-/// The default robot-time cost of a refit per example, s: fitting 7000 examples takes about
-/// 0.15 s here (release build, 2 cores), times 50 for a robot's on-board computer, the factor of
-/// `projection.seconds_per_node` (a stated assumption): 7000 examples → 7.5 s.
+/// The default robot-time cost of a refit per example, s: 7 s of robot time for 7000 examples.
+/// Measured here (release build, loaded 2 cores): `appeal learn` on 7000 rows, which fits two
+/// trees and calibrates, takes 0.24 s wall, 0.05 s CPU; the default is that times 30–100 for a
+/// robot's on-board computer, like `projection.seconds_per_node` (a stated assumption, and a
+/// generous one: it only delays when a new model is used).
 pub const DEFAULT_SECONDS_PER_EXAMPLE: f64 = 1e-3;
 
 impl OnlineConfig {
@@ -231,21 +233,33 @@ impl OnlineLearner {
             learner.inner = learner.build(None)?;
         }
         if learner.examples.len() >= learner.config.refit_every {
-            let tree = learner
-                .config
-                .params
-                .fit(&examples_dataset(&learner.examples)?)?;
-            learner.fitted_at = learner.examples.len();
+            let n = learner.examples.len();
+            learner.fitted_at = n;
             learner.refits.push(Refit {
-                examples: learner.examples.len(),
+                examples: n,
                 asked: 0.0,
                 ready: 0.0,
-                swapped: Some(0.0),
-                rules: Some(tree.n_leaves()),
+                swapped: None,
+                rules: None,
                 error: None,
                 tree: None,
             });
-            learner.install(tree, 0)?;
+            // A fit that fails (too few distinct examples, say) leaves the robot without a model,
+            // as before it had data; the refit says why.
+            let fitted = examples_dataset(&learner.examples)
+                .and_then(|data| learner.config.params.fit(&data))
+                .map_err(OnlineError::from)
+                .and_then(|tree| {
+                    let rules = tree.n_leaves();
+                    learner.install(tree, 0).map(|()| rules)
+                });
+            match fitted {
+                Ok(rules) => {
+                    learner.refits[0].rules = Some(rules);
+                    learner.refits[0].swapped = Some(0.0);
+                }
+                Err(e) => learner.refits[0].error = Some(e.to_string()),
+            }
         }
         Ok(learner)
     }

@@ -271,7 +271,12 @@ pub fn learning_curve_chart(
             .configure_mesh()
             .x_desc(x_desc)
             .y_desc(y_desc)
-            .x_label_formatter(&|v| format!("{:.0}", 10f64.powf(*v)))
+            .x_label_formatter(&|v| {
+                // Two significant digits: 10^2.2 reads 160, not 158.
+                let x = 10f64.powf(*v);
+                let unit = 10f64.powf((x.log10().floor() - 1.0).max(0.0));
+                format!("{:.0}", (x / unit).round() * unit)
+            })
             .label_style((font::FAMILY, text as f64))
             .axis_desc_style((font::FAMILY, text as f64))
             .draw()
