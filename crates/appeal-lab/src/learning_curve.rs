@@ -77,6 +77,14 @@ pub enum Arm {
 }
 
 impl Arm {
+    /// `offline` or `online`, as in the CSV.
+    pub fn name(self) -> &'static str {
+        match self {
+            Arm::Offline => "offline",
+            Arm::Online => "online",
+        }
+    }
+
     pub fn label(self) -> &'static str {
         match self {
             Arm::Offline => "offline (RANDOM collection)",
@@ -163,7 +171,7 @@ impl Curve {
         ]);
         for r in &self.rows {
             let _ = w.write_record([
-                format!("{:?}", r.arm).to_lowercase(),
+                r.arm.name().to_owned(),
                 r.examples.to_string(),
                 r.model_examples.to_string(),
                 r.tasks.to_string(),
@@ -202,7 +210,7 @@ impl Curve {
         for r in &self.rows {
             s.push_str(&format!(
                 "| {} | {} | {} | {} | {} | {:.2} | {:.2} | {:.1} [{:.1}, {:.1}] | {:.4} |\n",
-                format!("{:?}", r.arm).to_lowercase(),
+                r.arm.name(),
                 r.examples,
                 r.model_examples,
                 r.tasks,
@@ -336,8 +344,9 @@ pub fn learning_curve(
     let mut clock = Duration::ZERO;
     let mut task_ends: Vec<f64> = Vec::new();
     let mut episode = 0u64;
-    while { handle.lock().examples().len() } < max {
-        if episode > 100_000 {
+    loop {
+        let have = handle.lock().examples().len();
+        if have >= max || episode > 100_000 {
             break;
         }
         let mut rng = ChaCha8Rng::seed_from_u64(derive_seed(stream, 3 * episode + 2));
@@ -384,8 +393,8 @@ pub fn learning_curve(
         let in_use = learner
             .refits()
             .iter()
-            .filter(|r| r.swapped.is_some_and(|t| t <= at) && r.tree.is_some())
-            .next_back();
+            .rev()
+            .find(|r| r.swapped.is_some_and(|t| t <= at) && r.tree.is_some());
         let model = match in_use {
             Some(r) => Model {
                 tree: r.tree.clone(),
