@@ -98,6 +98,7 @@ impl ScenarioArgs {
                 let scenario = Scenario::from_files(map, goals, sim, agent)
                     .with_context(|| format!("cannot set up the scenario of {}", map.display()))?;
                 warn_about_map(map, &scenario.grid);
+                warn_about_goals(goals, &scenario);
                 scenario
             }
             (Some(map), None) => bail!(
@@ -116,6 +117,24 @@ impl ScenarioArgs {
 pub fn warn_about_map(path: &Path, grid: &appeal_map::OccupancyGrid) {
     for w in appeal_map::map_warnings(grid) {
         eprintln!("warning: {}: {w}", path.display());
+    }
+}
+
+/// Tells the user, on stderr, about goals from which the laser would see too little of the map
+/// to localize by (the robot may still reach them; it drifts on the way).
+pub fn warn_about_goals(path: &Path, scenario: &Scenario) {
+    let field = appeal_map::distance::DistanceField::from_grid(
+        &scenario.grid,
+        appeal_map::distance::Obstacles::OccupiedOrUnknown,
+    );
+    let range = scenario.sim.laser.range_max;
+    let need = appeal_map::laser_view::MIN_VIEW_SHARE;
+    for goal in &scenario.goals {
+        if let Err(e) =
+            appeal_map::validate_goal_views(&field, range, need, std::slice::from_ref(goal))
+        {
+            eprintln!("warning: {}: {e}", path.display());
+        }
     }
 }
 

@@ -25,6 +25,13 @@ pub struct GoalsArgs {
     /// map, so that every goal is one `appeal run` can reach).
     #[arg(long, value_name = "M", allow_negative_numbers = true)]
     pub robot_radius: Option<f64>,
+    /// The laser's range, metres: goals are kept where a scan would see the map.
+    #[arg(long, default_value_t = appeal_sim::LaserConfig::default().range_max, value_name = "M", allow_negative_numbers = true)]
+    pub laser_range: f64,
+    /// The least share of directions (0–1) in which a scan from a goal meets mapped structure
+    /// within the laser's range; 0 places goals anywhere, even where the robot cannot localize.
+    #[arg(long, default_value_t = appeal_map::laser_view::MIN_VIEW_SHARE, value_name = "SHARE", allow_negative_numbers = true)]
+    pub min_view: f64,
     /// Seed of the first goal's draw; the same map, flags and seed give the same file.
     #[arg(long, default_value_t = 1, value_name = "S")]
     pub seed: u64,
@@ -46,6 +53,18 @@ pub fn run(args: GoalsArgs) -> anyhow::Result<()> {
             args.clearance
         );
     }
+    if !(args.laser_range.is_finite() && args.laser_range > 0.0) {
+        bail!(
+            "--laser-range is {}: it must be a number of metres > 0",
+            args.laser_range
+        );
+    }
+    if !(0.0..=1.0).contains(&args.min_view) {
+        bail!(
+            "--min-view is {}: it must be a share in [0, 1]",
+            args.min_view
+        );
+    }
     if let Some(r) = args.robot_radius.filter(|r| !(r.is_finite() && *r >= 0.0)) {
         bail!("--robot-radius is {r}: it must be a number of metres ≥ 0");
     }
@@ -65,6 +84,8 @@ pub fn run(args: GoalsArgs) -> anyhow::Result<()> {
         clearance: args.clearance,
         robot_radius,
         seed: args.seed,
+        laser_range: args.laser_range,
+        min_view_share: args.min_view,
     };
     let out = spread_goals(&map.grid, &spread)
         .map_err(|e| anyhow::anyhow!("{}: {e}", args.map.display()))?;
@@ -78,7 +99,7 @@ pub fn run(args: GoalsArgs) -> anyhow::Result<()> {
     };
     println!(
         "wrote {}: {} goals (g0–g{}), {spacing}; clearance ≥ {} m, robot radius {} m, seed {}\n  \
-         region {:.1} m² ({} cells), {} candidate cells{}; spread in {:.1} ms",
+         region {:.1} m² ({} cells), {} candidate cells{}{}; spread in {:.1} ms",
         args.output.display(),
         out.goals.len(),
         out.goals.len() - 1,
@@ -90,6 +111,17 @@ pub fn run(args: GoalsArgs) -> anyhow::Result<()> {
         out.candidates,
         if out.stride > 1 {
             format!(" (best of each {0}×{0} block)", out.stride)
+        } else {
+            String::new()
+        },
+        if out.unseen > 0 {
+            format!(
+                ", {} more left out where the laser ({} m) sees the map in under {:.0} % of \
+                 directions",
+                out.unseen,
+                args.laser_range,
+                100.0 * args.min_view
+            )
         } else {
             String::new()
         },

@@ -101,6 +101,7 @@ pub fn run(args: PlanArgs) -> anyhow::Result<()> {
         robot_radius: args.radius,
         preferred_clearance: args.clearance,
         clearance_weight: args.weight,
+        ..Default::default()
     };
     let t = Instant::now();
     let cm = Arc::new(CostMap::new(&grid, params)?);

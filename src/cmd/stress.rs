@@ -266,11 +266,14 @@ fn spread_goals(args: &StressArgs) -> anyhow::Result<PathBuf> {
     let map_path = args.scenario.map.as_deref().expect("called with a map");
     let map = appeal_map::load_map(map_path)?;
     let agent = load_agent(args.scenario.config.as_deref())?;
+    let sim = load_sim(args.scenario.sim.as_deref(), args.scenario.world.as_deref())?;
     let spread = appeal_map::GoalSpread {
         count: args.goal_count,
         clearance: appeal_map::goals::DEFAULT_SPREAD_CLEARANCE,
         robot_radius: agent.planning_radius(map.grid.resolution()),
         seed: args.seed.seed,
+        laser_range: sim.laser.range_max,
+        min_view_share: appeal_map::laser_view::MIN_VIEW_SHARE,
     };
     let out = appeal_map::spread_goals(&map.grid, &spread)
         .with_context(|| format!("cannot spread goals over {}", map_path.display()))?;

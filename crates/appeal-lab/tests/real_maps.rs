@@ -204,3 +204,88 @@ fn rotated_and_coarse_gaps_are_driven_or_avoided_never_given_up_at() {
         );
     }
 }
+
+/// A 14 m × 10 m building of four rooms (walls 0.15 m, doors 1.2 m, one out of the building to
+/// the west) in the middle of a 50 m × 40 m field that reads free out to the map's edge, as a
+/// SLAM map saved with a `free_thresh` above its unknown grey loads (uos_rilo, uos_cic).
+fn building_in_a_free_field(res: f64) -> OccupancyGrid {
+    let cells = |m: f64| (m / res).round() as usize;
+    let (w, h) = (cells(50.0), cells(40.0));
+    let mut g = OccupancyGrid::filled(w, h, res, Default::default(), Occupancy::Free);
+    let t = cells(0.15).max(1);
+    let (x0, x1, y0, y1) = (cells(18.0), cells(32.0), cells(15.0), cells(25.0));
+    let (xm, ym) = ((x0 + x1) / 2, (y0 + y1) / 2);
+    let door = |lo: f64, v: usize| {
+        let c = cells(lo);
+        (c..c + cells(1.2)).contains(&v)
+    };
+    for y in y0..=y1 {
+        for x in x0..=x1 {
+            let on = |a: usize, v: usize| (a..a + t).contains(&v);
+            let outer = on(x0, x) || on(x1 - t + 1, x) || on(y0, y) || on(y1 - t + 1, y);
+            let inner = on(xm, x) || on(ym, y);
+            let open = (on(x0, x) && door(16.5, y))
+                || (on(ym, y) && (door(20.0, x) || door(28.0, x)))
+                || (on(xm, x) && (door(16.5, y) || door(22.0, y)));
+            if (outer || inner) && !open {
+                g.set(Cell::new(x, y), Occupancy::Occupied);
+            }
+        }
+    }
+    g
+}
+
+/// uos_cic and uos_rilo load with the whole outside free: goals spread over the largest region
+/// the robot can roam lay out in the field, where an 8 m laser sees nothing, Monte Carlo
+/// localization drifted and the robot drove off the map's edge (307 of 1000 tasks on uos_cic).
+/// Goals are now kept where a scan sees mapped structure in most directions, and a mission over
+/// them with Monte Carlo localization ends every task done.
+#[test]
+fn goals_on_a_map_whose_outside_reads_free_stay_where_the_laser_sees_the_building() {
+    let res = 0.1;
+    let grid = building_in_a_free_field(res);
+    assert!(appeal_map::warnings::free_border_share(&grid) > 0.99);
+    let sim = SimConfig::default();
+    let spread = appeal_map::GoalSpread {
+        count: 8,
+        clearance: appeal_map::goals::DEFAULT_SPREAD_CLEARANCE,
+        robot_radius: AgentConfig::default().planning_radius(res),
+        seed: 1,
+        laser_range: sim.laser.range_max,
+        min_view_share: appeal_map::laser_view::MIN_VIEW_SHARE,
+    };
+    let out = appeal_map::spread_goals(&grid, &spread).unwrap();
+    let field = appeal_map::distance::DistanceField::from_grid(
+        &grid,
+        appeal_map::distance::Obstacles::OccupiedOrUnknown,
+    );
+    for g in &out.goals {
+        // Within the laser's reach of the building (its walls span x 18–32 m, y 15–25 m).
+        assert!(
+            (10.0..40.0).contains(&g.x) && (7.0..33.0).contains(&g.y),
+            "{g:?}"
+        );
+        let share = appeal_map::laser_view::view_share(
+            &field,
+            grid.to_cell(g.position()).unwrap(),
+            sim.laser.range_max,
+            appeal_map::laser_view::VIEW_RAYS,
+        );
+        assert!(share > 0.5, "{g:?} sees {share}");
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let s = scenario(dir.path(), &grid, &out.goals);
+    let sequence: Vec<usize> = (0..out.goals.len()).collect();
+    let result = run_mission(
+        &s,
+        &sequence,
+        Box::new(DefaultPolicy::new(s.world.config().default_index())),
+        3,
+        &MissionOptions::reports_only(),
+        |_| {},
+    )
+    .unwrap();
+    for r in &result.reports {
+        assert_eq!(r.outcome, TaskOutcome::Done, "{}: {:?}", r.name, r.outcome);
+    }
+}

@@ -344,6 +344,19 @@ pub enum MapError {
         radius: f64,
     },
 
+    /// A goal from which the laser would see too little of the map to localize by.
+    #[error(
+        "goal {name:?}: from ({x}, {y}) a laser of {range} m range meets mapped structure in only {share_pct:.0} % of directions (at least {need_pct:.0} % are needed): the robot cannot localize there and would drift; the free space around it may be the outside of the building read as free (check the map's free_thresh), so move the goal nearer walls"
+    )]
+    GoalUnseen {
+        name: String,
+        x: f64,
+        y: f64,
+        range: f64,
+        share_pct: f64,
+        need_pct: f64,
+    },
+
     /// Goal generation asked for no goals.
     #[error("goal generation: the count is 0; ask for at least one goal (`--count N`)")]
     SpreadCount,
@@ -367,6 +380,26 @@ pub enum MapError {
         clearance: f64,
         widest: f64,
         region_m2: f64,
+    },
+
+    /// No cell with the asked-for clearance sees enough of the map for the robot to localize.
+    #[error(
+        "goal generation: of the {candidates} cells with {clearance} m clearance in the largest region the robot can roam, none sees mapped structure within the laser's {range} m in {need_pct:.0} % of directions (the best sees {best_pct:.0} %): the robot could not localize at any goal; is the free space the outside of the building read as free (check the map's free_thresh)?"
+    )]
+    SpreadNoView {
+        candidates: usize,
+        clearance: f64,
+        range: f64,
+        need_pct: f64,
+        best_pct: f64,
+    },
+
+    /// A laser range or view share for goal generation out of its range.
+    #[error("goal generation: {field} is {value}; it must be {expected}")]
+    SpreadView {
+        field: &'static str,
+        value: f64,
+        expected: &'static str,
     },
 
     /// Fewer cells with the asked-for clearance than goals asked for.

@@ -163,6 +163,46 @@ pub fn validate_goals_for_radius(
     validate_goals(grid, &field, robot_radius, goals)
 }
 
+/// Checks that from every goal the laser (range `range` metres) would meet mapped structure in at
+/// least `min_share` of directions ([`crate::laser_view`], on the half-metre lattice the goal
+/// spread and the planner's coastal cost use): a robot sent where its scan sees nothing cannot
+/// localize, drifts and fails late. `field` as for [`validate_goals`]; goals off
+/// the map are left to it. The first goal that sees too little is returned as
+/// [`MapError::GoalUnseen`].
+pub fn validate_goal_views(
+    field: &DistanceField,
+    range: f64,
+    min_share: f64,
+    goals: &[Goal],
+) -> Result<(), MapError> {
+    let geo = field.geometry();
+    for goal in goals {
+        let Some(c) = geo.to_cell(goal.position()) else {
+            continue;
+        };
+        let spacing = crate::laser_view::view_spacing_cells(geo.resolution);
+        let share = crate::laser_view::view_share_sampled(
+            field,
+            c,
+            range,
+            crate::laser_view::VIEW_RAYS,
+            spacing,
+            min_share,
+        );
+        if share < min_share {
+            return Err(MapError::GoalUnseen {
+                name: goal.name.clone(),
+                x: goal.x,
+                y: goal.y,
+                range,
+                share_pct: 100.0 * share,
+                need_pct: 100.0 * min_share,
+            });
+        }
+    }
+    Ok(())
+}
+
 /// The checks on goal `i` alone; its cell when they pass.
 fn check_goal(
     grid: &OccupancyGrid,
@@ -312,6 +352,44 @@ fn flood_fill_into(
 mod tests {
     use super::*;
     use crate::ascii::parse_ascii_map;
+
+    #[test]
+    fn goals_where_the_laser_sees_nothing_are_named() {
+        // A 3 m × 3 m walled room at the west end of 30 m × 3 m that reads free.
+        let mut g =
+            OccupancyGrid::filled(300, 30, 0.1, appeal_core::Pose2::IDENTITY, Occupancy::Free);
+        for k in 0..30 {
+            for c in [
+                Cell::new(0, k),
+                Cell::new(29, k),
+                Cell::new(k, 0),
+                Cell::new(k, 29),
+            ] {
+                g.set(c, Occupancy::Occupied);
+            }
+        }
+        let field = DistanceField::from_grid(&g, Obstacles::OccupiedOrUnknown);
+        let goal = |name: &str, x: f64| Goal {
+            name: name.into(),
+            x,
+            y: 1.5,
+        };
+        let inside = [goal("in", 1.5)];
+        validate_goal_views(&field, 8.0, 0.6, &inside).unwrap();
+        let e = validate_goal_views(&field, 8.0, 0.6, &[goal("in", 1.5), goal("out", 25.0)])
+            .unwrap_err();
+        match &e {
+            MapError::GoalUnseen {
+                name, share_pct, ..
+            } => {
+                assert_eq!((name.as_str(), *share_pct), ("out", 0.0))
+            }
+            other => panic!("{other:?}"),
+        }
+        assert!(e.to_string().contains("\"out\"") && e.to_string().contains("free_thresh"));
+        // Off the map is validate_goals' to report.
+        validate_goal_views(&field, 8.0, 0.6, &[goal("off", -5.0)]).unwrap();
+    }
 
     const TWO_ROOMS: &str = "
         resolution 0.1

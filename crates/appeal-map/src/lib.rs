@@ -23,6 +23,7 @@ pub mod generate;
 pub mod goals;
 mod grid;
 mod image_io;
+pub mod laser_view;
 pub mod mapserver;
 mod pgm;
 pub mod segmentation;
@@ -36,7 +37,7 @@ pub use error::MapError;
 pub use generate::{Office, OfficeParams, OfficeParamsError, generate_office};
 pub use goals::{
     Goal, GoalSpread, SpreadGoals, load_goals, parse_goals, save_goals, spread_goals,
-    validate_goals, validate_goals_for_radius,
+    validate_goal_views, validate_goals, validate_goals_for_radius,
 };
 pub use grid::{Cell, CellCounts, FREE, GridGeometry, OCCUPIED, Occupancy, OccupancyGrid, UNKNOWN};
 pub use mapserver::{

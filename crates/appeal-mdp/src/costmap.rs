@@ -11,8 +11,10 @@
 
 use appeal_core::Vec2;
 use appeal_map::distance::{DistanceField, Obstacles};
+use appeal_map::laser_view::{VIEW_RAYS, view_shares};
 use appeal_map::{Cell, GridGeometry, Occupancy, OccupancyGrid};
 use serde::{Deserialize, Serialize};
+use std::sync::Arc;
 
 use crate::error::{Blocked, ConfigError, Endpoint, PlanError};
 use crate::moves::{DELTA, LENGTH, Move};
@@ -46,6 +48,9 @@ pub struct CostMap {
     pub(crate) offset: [isize; 8],
     /// Clearance in cells (unpadded), for the clearance model.
     clearance: Option<Vec<f32>>,
+    /// The laser's view share per cell (unpadded, in 255ths) for the coastal term; `None` when
+    /// it is off or every cell sees enough. Static: obstacles added later only raise costs.
+    view: Option<Arc<Vec<u8>>>,
     traversable: usize,
 }
 
@@ -105,8 +110,35 @@ impl CostMap {
             .map(|(i, &d)| d.min(appeal_map::goals::edge_cells(g, g.cell(i)) as f32))
             .collect();
         cm.clearance = Some(clearance);
+        if params.coastal() {
+            let spacing = appeal_map::laser_view::view_spacing_cells(g.resolution);
+            // Above s_min the coastal term is 0: casting can stop there.
+            let shares = view_shares(
+                dist,
+                params.laser_range,
+                VIEW_RAYS,
+                spacing,
+                params.min_view_share,
+            );
+            let need = params.min_view_share as f32;
+            if shares.iter().any(|&s| s < need) {
+                let q = shares.iter().map(|&s| (s * 255.0).round() as u8).collect();
+                cm.view = Some(Arc::new(q));
+            }
+        }
         cm.fill_costs();
         Ok(cm)
+    }
+
+    /// The laser's view share of a cell as the coastal term priced it, capped at
+    /// `min_view_share` (`None` when the term is off, the cell is off the grid, or every cell of
+    /// the map sees enough).
+    pub fn view_share(&self, c: Cell) -> Option<f64> {
+        let v = self.view.as_ref()?;
+        if !self.on_grid(c) {
+            return None;
+        }
+        Some(v[self.grid.geometry().index(c)] as f64 / 255.0)
     }
 
     /// The pure shortest-path cost map: free cells are traversable, every factor is 1.
@@ -134,6 +166,7 @@ impl CostMap {
             moves: vec![0; pw * ph],
             offset,
             clearance: None,
+            view: None,
             traversable: 0,
         })
     }
@@ -146,7 +179,12 @@ impl CostMap {
         let res = self.grid.resolution();
         let factor = match (&self.model, &self.clearance) {
             (CostModel::Clearance(p), Some(clr)) => {
-                p.factor(clr[self.grid.geometry().index(c)] as f64 * res)?
+                let i = self.grid.geometry().index(c);
+                let coastal = self
+                    .view
+                    .as_ref()
+                    .map_or(0.0, |v| p.coastal_cost(v[i] as f64 / 255.0));
+                p.factor(clr[i] as f64 * res)? + coastal
             }
             _ => 1.0,
         };

@@ -17,6 +17,18 @@ use crate::error::ConfigError;
 /// `c_pref` on: paths run through the middle of corridors narrower than `2·c_pref` and are plain
 /// shortest paths in open space — the "stay away from walls" cost of the RHINO planner (Thrun
 /// et al., 1998), which APPEAL inherits. Cells with `d < r` are not traversable.
+///
+/// Coastal navigation (Roy, Burgard, Fox & Thrun, 1999) adds to it where the laser would see
+/// little: a cell from which a scan meets mapped structure in a share `s` of directions within
+/// `laser_range` ([`appeal_map::laser_view`]) costs
+///
+/// ```text
+/// + w_v · max(0, 1 − s / s_min)²
+/// ```
+///
+/// more, `w_v` in a void where the laser sees nothing. Inside a building every cell sees its
+/// walls and nothing changes; on a map whose outside reads free, paths keep to where Monte Carlo
+/// localization has something to match instead of cutting across the open field.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct CostMapConfig {
@@ -26,6 +38,14 @@ pub struct CostMapConfig {
     pub preferred_clearance: f64,
     /// Weight `w` of the clearance term (default 3: a cell at the radius costs 4× its length).
     pub clearance_weight: f64,
+    /// Weight `w_v` of the coastal term (default 4: a cell from which the laser sees nothing
+    /// costs 4 more per length); 0 turns it off.
+    pub coastal_weight: f64,
+    /// The laser's range for the coastal term, metres (default 8: the simulated SICK LMS 200).
+    pub laser_range: f64,
+    /// `s_min`: from this share of directions seeing mapped structure on, a cell costs no more
+    /// (default [`appeal_map::laser_view::MIN_VIEW_SHARE`]).
+    pub min_view_share: f64,
 }
 
 impl Default for CostMapConfig {
@@ -34,6 +54,9 @@ impl Default for CostMapConfig {
             robot_radius: 0.25,
             preferred_clearance: 0.8,
             clearance_weight: 3.0,
+            coastal_weight: 4.0,
+            laser_range: 8.0,
+            min_view_share: appeal_map::laser_view::MIN_VIEW_SHARE,
         }
     }
 }
@@ -66,7 +89,31 @@ impl CostMapConfig {
                 "a weight in [0, 1000]",
             );
         }
+        if !(self.coastal_weight.is_finite() && (0.0..=1000.0).contains(&self.coastal_weight)) {
+            return bad(
+                "coastal_weight",
+                self.coastal_weight,
+                "a weight in [0, 1000]",
+            );
+        }
+        if !(self.laser_range.is_finite() && self.laser_range > 0.0) {
+            return bad("laser_range", self.laser_range, "a finite range > 0 m");
+        }
+        if !(self.min_view_share > 0.0 && self.min_view_share <= 1.0) {
+            return bad("min_view_share", self.min_view_share, "a share in (0, 1]");
+        }
         Ok(())
+    }
+
+    /// Whether the coastal term can add anything.
+    pub fn coastal(&self) -> bool {
+        self.coastal_weight > 0.0
+    }
+
+    /// The coastal term for a cell whose view share is `s` (≥ 0; 0 from `min_view_share` on).
+    pub fn coastal_cost(&self, s: f64) -> f64 {
+        let t = (1.0 - s / self.min_view_share).max(0.0);
+        self.coastal_weight * t * t
     }
 
     /// The step-cost factor at clearance `d` metres (≥ 1), or `None` when `d` is below the radius.

@@ -48,6 +48,7 @@ fn cost_map(g: &OccupancyGrid, clearance: bool) -> Arc<CostMap> {
                 robot_radius: 0.1,
                 preferred_clearance: 0.4,
                 clearance_weight: 3.0,
+                ..Default::default()
             },
         )
         .unwrap()

@@ -128,6 +128,7 @@ fn goals_in_and_near_obstacles_name_the_nearest_usable_point() {
                 robot_radius: 0.1,
                 preferred_clearance: 0.2,
                 clearance_weight: 1.0,
+                ..Default::default()
             },
         )
         .unwrap(),
@@ -161,6 +162,7 @@ fn goals_in_and_near_obstacles_name_the_nearest_usable_point() {
                 robot_radius: 0.15,
                 preferred_clearance: 0.2,
                 clearance_weight: 1.0,
+                ..Default::default()
             },
         )
         .unwrap(),
@@ -368,4 +370,85 @@ fn an_obstacle_in_the_door_reroutes_through_the_other_door() {
             ..
         })
     ));
+}
+
+/// A U-shaped building open to the north in a field that reads free out to the map's edge, 0.1 m
+/// cells (60 m × 40 m): the U's arms (x = 15 m and 45 m, from y = 5 m to 15 m) end near A (west)
+/// and B (east), 27 m apart; the straight line between them crosses the field 9 m from the
+/// nearest wall, where an 8 m laser sees nothing.
+fn u_in_a_free_field() -> (appeal_map::OccupancyGrid, Vec2, Vec2) {
+    let mut g = appeal_map::OccupancyGrid::filled(
+        600,
+        400,
+        0.1,
+        appeal_core::Pose2::IDENTITY,
+        Occupancy::Free,
+    );
+    fill(&mut g, 150, 152, 50, 150, Occupancy::Occupied);
+    fill(&mut g, 450, 452, 50, 150, Occupancy::Occupied);
+    fill(&mut g, 150, 452, 50, 52, Occupancy::Occupied);
+    (g, Vec2::new(16.5, 14.0), Vec2::new(43.5, 14.0))
+}
+
+#[test]
+fn coastal_paths_keep_within_the_lasers_sight_of_the_walls() {
+    let (g, a, b) = u_in_a_free_field();
+    let far_from_walls = |cm: &Arc<CostMap>| {
+        let path = PolicySolver::ShortestPath
+            .solve(cm, b)
+            .unwrap()
+            .path_from(a)
+            .unwrap();
+        let field = appeal_map::distance::DistanceField::from_grid(
+            &g,
+            appeal_map::distance::Obstacles::OccupiedOrUnknown,
+        );
+        let worst = (0..=100)
+            .map(|k| path.point_at(path.length() * k as f64 / 100.0).unwrap())
+            .map(|p| field.metres(g.to_cell(p).unwrap()))
+            .fold(0.0, f64::max);
+        (worst, path.length())
+    };
+    let coastal = clearance_map(&g);
+    assert!(coastal.view_share(g.to_cell(Vec2::new(30.0, 14.0)).unwrap()) < Some(0.05));
+    let (worst, length) = far_from_walls(&coastal);
+    // Down the inside of the U along its walls: never more than a few metres from one.
+    assert!(
+        worst < 6.0,
+        "{worst} m from the nearest wall, path {length} m"
+    );
+    assert!(length > 30.0, "{length}");
+    // Without the coastal term the path is the straight line across the void.
+    let blind = Arc::new(
+        CostMap::new(
+            &g,
+            CostMapConfig {
+                coastal_weight: 0.0,
+                ..Default::default()
+            },
+        )
+        .unwrap(),
+    );
+    assert_eq!(blind.view_share(Cell::new(300, 240)), None);
+    let (worst, length) = far_from_walls(&blind);
+    assert!(worst > 8.0 && length < 28.0, "{worst} m, {length} m");
+}
+
+#[test]
+fn inside_a_building_the_coastal_term_changes_nothing() {
+    // A closed 10 m × 2 m corridor: every cell sees its walls.
+    let g = room(200, 40, RES);
+    let cm = clearance_map(&g);
+    assert_eq!(cm.view_share(Cell::new(100, 20)), None);
+    let off = CostMap::new(
+        &g,
+        CostMapConfig {
+            coastal_weight: 0.0,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    for c in [Cell::new(100, 20), Cell::new(5, 5), Cell::new(190, 30)] {
+        assert_eq!(cm.factor(c), off.factor(c));
+    }
 }

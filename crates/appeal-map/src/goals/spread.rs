@@ -8,7 +8,10 @@
 //!    region: SLAM maps have free specks outside the building and in closed rooms, and a goal there
 //!    could never be reached from the others.
 //! 2. **Candidates**: the region's cells with at least `clearance` metres of room (0.6 m by
-//!    default: a goal in the open, not squeezed against a wall or in a door).
+//!    default: a goal in the open, not squeezed against a wall or in a door), from which the
+//!    robot's laser would see mapped structure in at least `min_view_share` of directions
+//!    ([`crate::laser_view`]): on a map whose outside reads free, a goal out there is where Monte
+//!    Carlo localization has nothing to match and the robot drifts until it meets the map's edge.
 //! 3. **Farthest-point spread**: the first goal is a candidate drawn with the seed; every next one
 //!    is the candidate farthest (Euclidean) from all goals chosen so far, ties broken by the lower
 //!    cell index. An array of each candidate's distance to its nearest chosen goal is updated once
@@ -24,6 +27,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::{Goal, clearance, flood_fill, flood_fill_into, validate_goals};
 use crate::distance::{DistanceField, Obstacles};
+use crate::laser_view::{VIEW_RAYS, view_shares};
 use crate::{Cell, MapError, Occupancy, OccupancyGrid};
 
 /// The default clearance of a generated goal, metres.
@@ -46,6 +50,12 @@ pub struct GoalSpread {
     pub robot_radius: f64,
     /// Seed of the first goal's draw; the rest follow deterministically.
     pub seed: u64,
+    /// The laser's range, metres (> 0): what a scan from a goal can see.
+    pub laser_range: f64,
+    /// The least share of directions from a goal in which the laser meets mapped structure, in
+    /// [0, 1]; [`crate::laser_view::MIN_VIEW_SHARE`] is what localization needs, 0 keeps every
+    /// candidate.
+    pub min_view_share: f64,
 }
 
 /// The goals [`spread_goals`] placed, and numbers worth printing about them.
@@ -57,8 +67,10 @@ pub struct SpreadGoals {
     pub region_cells: usize,
     /// Its area, m².
     pub region_area_m2: f64,
-    /// Cells of the region with the asked-for clearance.
+    /// Cells of the region with the asked-for clearance and view.
     pub candidates: usize,
+    /// Cells with the clearance left out because the laser would see too little from them.
+    pub unseen: usize,
     /// Thinning block size in cells (1: every candidate took part).
     pub stride: usize,
     /// The smallest distance between two goals, metres between cell centres; `None` for one goal.
@@ -83,6 +95,20 @@ pub fn spread_goals(grid: &OccupancyGrid, spread: &GoalSpread) -> Result<SpreadG
         if !(value.is_finite() && value >= 0.0) {
             return Err(MapError::SpreadParam { field, value });
         }
+    }
+    if !(spread.laser_range.is_finite() && spread.laser_range > 0.0) {
+        return Err(MapError::SpreadView {
+            field: "laser_range",
+            value: spread.laser_range,
+            expected: "a finite range > 0 m",
+        });
+    }
+    if !(0.0..=1.0).contains(&spread.min_view_share) {
+        return Err(MapError::SpreadView {
+            field: "min_view_share",
+            value: spread.min_view_share,
+            expected: "a share in [0, 1]",
+        });
     }
     let geo = *grid.geometry();
     let field = DistanceField::from_grid(grid, Obstacles::OccupiedOrUnknown);
@@ -130,14 +156,24 @@ pub fn spread_goals(grid: &OccupancyGrid, spread: &GoalSpread) -> Result<SpreadG
     let region = flood_fill(grid, start, passable);
     let region_area_m2 = region_cells as f64 * geo.resolution * geo.resolution;
     let need = spread.clearance.max(radius);
-    let all: Vec<usize> = (0..geo.len())
+    let roomy: Vec<usize> = (0..geo.len())
         .filter(|&i| region[i] && room[i] >= need)
         .collect();
-    if all.is_empty() {
+    if roomy.is_empty() {
         return Err(MapError::SpreadNoCandidate {
             clearance: need,
             widest: widest(&region),
             region_m2: region_area_m2,
+        });
+    }
+    let (all, best_view) = seen_cells(&field, &roomy, spread);
+    if all.is_empty() {
+        return Err(MapError::SpreadNoView {
+            candidates: roomy.len(),
+            clearance: need,
+            range: spread.laser_range,
+            need_pct: 100.0 * spread.min_view_share,
+            best_pct: 100.0 * best_view,
         });
     }
     if all.len() < spread.count {
@@ -171,9 +207,35 @@ pub fn spread_goals(grid: &OccupancyGrid, spread: &GoalSpread) -> Result<SpreadG
         region_cells,
         region_area_m2,
         candidates: all.len(),
+        unseen: roomy.len() - all.len(),
         stride,
         min_distance: min_cells.map(|d| d * geo.resolution),
     })
+}
+
+/// The cells of `cells` from which the laser sees enough (all of them for a share of 0), and the
+/// best share seen. The shares come from [`view_shares`]' half-metre lattice, as the planner's
+/// coastal cost takes them: casting from each of a million candidates would take seconds.
+fn seen_cells(field: &DistanceField, cells: &[usize], spread: &GoalSpread) -> (Vec<usize>, f64) {
+    if spread.min_view_share <= 0.0 {
+        return (cells.to_vec(), 1.0);
+    }
+    let spacing = crate::laser_view::view_spacing_cells(field.geometry().resolution);
+    let shares = view_shares(
+        field,
+        spread.laser_range,
+        VIEW_RAYS,
+        spacing,
+        spread.min_view_share,
+    );
+    let need = spread.min_view_share as f32;
+    let best = cells.iter().map(|&i| shares[i]).fold(0.0f32, f32::max);
+    let kept = cells
+        .iter()
+        .copied()
+        .filter(|&i| shares[i] >= need)
+        .collect();
+    (kept, best as f64)
 }
 
 /// The best candidate (most room, then lowest index) of each `stride × stride` block, in cell
@@ -258,6 +320,7 @@ fn goal_at(grid: &OccupancyGrid, name: String, c: Cell) -> Goal {
 mod tests {
     use super::*;
     use crate::ascii::parse_ascii_map;
+    use crate::laser_view::{MIN_VIEW_SHARE, view_share};
     use appeal_core::Pose2;
 
     fn spread(count: usize, clearance: f64) -> GoalSpread {
@@ -266,6 +329,8 @@ mod tests {
             clearance,
             robot_radius: 0.2,
             seed: 7,
+            laser_range: 8.0,
+            min_view_share: MIN_VIEW_SHARE,
         }
     }
 
@@ -354,9 +419,84 @@ mod tests {
     #[test]
     fn big_maps_are_thinned() {
         let g = OccupancyGrid::filled(600, 500, 0.05, Pose2::IDENTITY, Occupancy::Free);
-        let out = spread_goals(&g, &spread(8, 0.6)).unwrap();
+        let s = GoalSpread {
+            min_view_share: 0.0,
+            ..spread(8, 0.6)
+        };
+        let out = spread_goals(&g, &s).unwrap();
         assert!(out.stride > 1, "{out:?}");
         assert_eq!(out.goals.len(), 8);
+    }
+
+    /// A 12 m × 8 m building of four rooms (walls 0.1 m, doors 1 m) in the middle of a 60 m ×
+    /// 50 m field that reads free out to the map's edge, 0.1 m cells.
+    fn building_in_a_free_field() -> OccupancyGrid {
+        let mut g = OccupancyGrid::filled(600, 500, 0.1, Pose2::IDENTITY, Occupancy::Free);
+        let (x0, x1, y0, y1) = (240, 360, 210, 290);
+        for x in x0..=x1 {
+            for y in y0..=y1 {
+                let outer = x == x0 || x == x1 || y == y0 || y == y1;
+                let inner = x == 300 || y == 250;
+                // Doors: one out of the building, one between each pair of rooms.
+                let door = (x == x0 && (245..255).contains(&y))
+                    || (y == 250 && ((265..275).contains(&x) || (325..335).contains(&x)))
+                    || (x == 300 && ((225..235).contains(&y) || (265..275).contains(&y)));
+                if (outer || inner) && !door {
+                    g.set(Cell::new(x, y), Occupancy::Occupied);
+                }
+            }
+        }
+        g
+    }
+
+    #[test]
+    fn goals_stay_where_the_laser_sees_the_building() {
+        let g = building_in_a_free_field();
+        let out = spread_goals(&g, &spread(12, 0.6)).unwrap();
+        let field = DistanceField::from_grid(&g, Obstacles::OccupiedOrUnknown);
+        assert!(out.unseen > 100_000, "{out:?}");
+        for goal in &out.goals {
+            let c = g.to_cell(goal.position()).unwrap();
+            // Sampled half a metre apart and interpolated: within a few per cent of exact.
+            let share = view_share(&field, c, 8.0, VIEW_RAYS);
+            assert!(share >= MIN_VIEW_SHARE - 0.05, "{goal:?}: {share}");
+        }
+        // Outside a convex building its walls fill less than half of any view: every goal is
+        // inside (x 24–36 m, y 21–29 m).
+        for g in &out.goals {
+            assert!(
+                (24.0..=36.0).contains(&g.x) && (21.0..=29.0).contains(&g.y),
+                "{g:?}"
+            );
+        }
+        // Without the view requirement the same spread puts goals at the far edges of the field.
+        let blind = GoalSpread {
+            min_view_share: 0.0,
+            ..spread(12, 0.6)
+        };
+        let out = spread_goals(&g, &blind).unwrap();
+        assert!(
+            out.goals.iter().any(|g| g.x < 5.0 || g.x > 55.0),
+            "{:?}",
+            out.goals
+        );
+    }
+
+    #[test]
+    fn a_map_that_is_all_open_space_has_no_goal_to_localize_at() {
+        let g = OccupancyGrid::filled(300, 300, 0.1, Pose2::IDENTITY, Occupancy::Free);
+        let e = spread_goals(&g, &spread(3, 0.6)).unwrap_err();
+        assert!(matches!(e, MapError::SpreadNoView { .. }), "{e:?}");
+        assert!(e.to_string().contains("free_thresh"), "{e}");
+        for (range, share) in [(0.0, 0.5), (f64::NAN, 0.5), (8.0, 1.5), (8.0, -0.1)] {
+            let s = GoalSpread {
+                laser_range: range,
+                min_view_share: share,
+                ..spread(3, 0.6)
+            };
+            let e = spread_goals(&g, &s).unwrap_err();
+            assert!(matches!(e, MapError::SpreadView { .. }), "{e:?}");
+        }
     }
 
     #[test]
