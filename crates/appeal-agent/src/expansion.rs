@@ -127,6 +127,24 @@ pub struct PolicyStats {
     pub fallback: u64,
 }
 
+/// The statistics of two policies (or two parts of a run) together.
+impl std::ops::Add for PolicyStats {
+    type Output = PolicyStats;
+    fn add(mut self, b: PolicyStats) -> PolicyStats {
+        self.decisions += b.decisions;
+        self.searches += b.searches;
+        self.nodes += b.nodes;
+        self.micros.extend(b.micros);
+        self.used += b.used;
+        self.late += b.late;
+        self.stale += b.stale;
+        self.swaps += b.swaps;
+        self.remote += b.remote;
+        self.fallback += b.fallback;
+        self
+    }
+}
+
 impl PolicyStats {
     /// The `q`-quantile (0..=1) of the search times, µs.
     pub fn quantile_micros(&self, q: f64) -> Option<u64> {

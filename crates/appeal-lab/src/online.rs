@@ -295,7 +295,7 @@ impl OnlineLearner {
         let old = std::mem::replace(&mut self.inner, inner);
         if let Some(s) = old.stats() {
             self.retired = Some(match self.retired.take() {
-                Some(r) => plus(r, s),
+                Some(r) => r + s,
                 None => s,
             });
         }
@@ -403,21 +403,6 @@ impl LearnerHandle {
     }
 }
 
-/// The sum of two policies' statistics.
-fn plus(mut a: PolicyStats, b: PolicyStats) -> PolicyStats {
-    a.decisions += b.decisions;
-    a.searches += b.searches;
-    a.nodes += b.nodes;
-    a.micros.extend(b.micros);
-    a.used += b.used;
-    a.late += b.late;
-    a.stale += b.stale;
-    a.swaps += b.swaps;
-    a.remote += b.remote;
-    a.fallback += b.fallback;
-    a
-}
-
 impl ExpansionPolicy for LearnerHandle {
     fn name(&self) -> String {
         format!("{}-ONLINE", self.lock().base)
@@ -442,7 +427,7 @@ impl ExpansionPolicy for LearnerHandle {
     fn stats(&self) -> Option<PolicyStats> {
         let l = self.lock();
         match (l.retired.clone(), l.inner.stats()) {
-            (Some(a), Some(b)) => Some(plus(a, b)),
+            (Some(a), Some(b)) => Some(a + b),
             (a, b) => a.or(b),
         }
     }

@@ -194,17 +194,28 @@ pub fn reliability_chart(
                 )
                 .map_err(err)?;
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK)
-            .label_font((font::FAMILY, text as f64))
-            .draw()
-            .map_err(err)?;
+        draw_legend(&mut chart, SeriesLabelPosition::LowerRight, text).map_err(err)?;
         root.present().map_err(err)?;
     }
     Ok(img)
+}
+
+/// The legend of the line charts: framed on white, in the charts' font of `text` pixels.
+fn draw_legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    position: SeriesLabelPosition,
+    text: u32,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>>
+where
+    DB::ErrorType: 'static,
+{
+    chart
+        .configure_series_labels()
+        .position(position)
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .label_font((font::FAMILY, text as f64))
+        .draw()
 }
 
 /// One point of a learning curve: at `x` (> 0, drawn on a log scale) the value `y` with its
@@ -314,14 +325,7 @@ pub fn learning_curve_chart(
                 }))
                 .map_err(err)?;
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK)
-            .label_font((font::FAMILY, text as f64))
-            .draw()
-            .map_err(err)?;
+        draw_legend(&mut chart, SeriesLabelPosition::UpperLeft, text).map_err(err)?;
         root.present().map_err(err)?;
     }
     Ok(img)
