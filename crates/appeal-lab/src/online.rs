@@ -292,13 +292,7 @@ impl OnlineLearner {
         let model: Arc<dyn CostModel> =
             Arc::new(LearnedModel::from_tree((*tree).clone(), &source)?);
         let inner = self.build(Some(model))?;
-        let old = std::mem::replace(&mut self.inner, inner);
-        if let Some(s) = old.stats() {
-            self.retired = Some(match self.retired.take() {
-                Some(r) => r + s,
-                None => s,
-            });
-        }
+        self.replace_inner(inner);
         self.refits[refit].tree = Some(Arc::clone(&tree));
         self.model = Some(tree);
         Ok(())
@@ -380,6 +374,11 @@ impl OnlineLearner {
         &self.learned_at
     }
 
+    /// The policy it decides by once it has a model (DEFAULT until then, when that needs one).
+    pub fn base(&self) -> PolicySpec {
+        self.base
+    }
+
     /// The model deciding now, if any.
     pub fn model(&self) -> Option<&Arc<ModelTree>> {
         self.model.as_ref()
@@ -393,6 +392,49 @@ impl OnlineLearner {
     /// Decisions taken, and how many of them explored.
     pub fn decisions(&self) -> (u64, u64) {
         (self.decisions, self.explored)
+    }
+
+    /// The policy that decides from now on is `base` (with the model it has; DEFAULT until one
+    /// exists when `base` needs one): the page's policy menu while the robot learns. The
+    /// examples, the refits and the exploration stream go on.
+    pub fn set_base(&mut self, base: PolicySpec) -> Result<(), OnlineError> {
+        let model: Option<Arc<dyn CostModel>> = match &self.model {
+            Some(tree) => Some(Arc::new(LearnedModel::from_tree(
+                (**tree).clone(),
+                "learned online",
+            )?)),
+            None => None,
+        };
+        let old = self.base;
+        self.base = base;
+        let inner = if base.needs_model() && model.is_none() {
+            PolicySpec::Default.build(&self.world, 0, None, ProjectionMode::Synchronous)
+        } else {
+            match self.build(model) {
+                Ok(p) => Ok(p),
+                Err(e) => {
+                    self.base = old;
+                    return Err(e);
+                }
+            }
+        };
+        let inner = inner.map_err(|source| OnlineError::Policy {
+            method: PolicySpec::Default,
+            source,
+        })?;
+        self.replace_inner(inner);
+        Ok(())
+    }
+
+    /// `inner` decides from now on; the old one's statistics are kept.
+    fn replace_inner(&mut self, inner: Box<dyn ExpansionPolicy>) {
+        let old = std::mem::replace(&mut self.inner, inner);
+        if let Some(s) = old.stats() {
+            self.retired = Some(match self.retired.take() {
+                Some(r) => r + s,
+                None => s,
+            });
+        }
     }
 }
 
@@ -552,5 +594,26 @@ mod tests {
         assert_eq!(new.len(), 20);
         assert!(l.take_new().is_empty());
         assert_eq!(l.examples().len(), 60);
+    }
+
+    #[test]
+    fn the_base_policy_changes_and_the_learning_goes_on() {
+        let w = world();
+        let mut c = OnlineConfig::new(3, ModelTreeParams::default());
+        c.refit_every = 20;
+        let many: Vec<Example> = (0..40).map(example).collect();
+        let mut l = OnlineLearner::new(PolicySpec::Proj(None), &w, c.clone(), many, 0).unwrap();
+        let model = Arc::clone(l.model().unwrap());
+        l.set_base(PolicySpec::Coded).unwrap();
+        assert_eq!(l.base(), PolicySpec::Coded);
+        assert_eq!(l.inner.name(), "CODED");
+        l.set_base(PolicySpec::Proj(Some(1))).unwrap();
+        assert_eq!(l.inner.name(), "PROJ(1)");
+        assert!(Arc::ptr_eq(l.model().unwrap(), &model), "the model is kept");
+        assert_eq!(l.examples().len(), 40);
+        // Without a model a projecting base decides by DEFAULT, as at the start.
+        let mut fresh = OnlineLearner::new(PolicySpec::Coded, &w, c, Vec::new(), 0).unwrap();
+        fresh.set_base(PolicySpec::Proj(None)).unwrap();
+        assert_eq!(fresh.inner.name(), "DEFAULT");
     }
 }
