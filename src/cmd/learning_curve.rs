@@ -5,7 +5,7 @@ use super::common::{prepare_out_dir, write_file};
 use anyhow::{Context, bail};
 use appeal_lab::experiment::ExperimentConfig;
 use appeal_lab::learning_curve::{CurveOptions, curve_png, learning_curve};
-use appeal_lab::online::{DEFAULT_EXPLORE, DEFAULT_REFIT_EVERY, DEFAULT_SECONDS_PER_EXAMPLE};
+use appeal_lab::online::{DEFAULT_EXPLORE, ExploreBy, DEFAULT_REFIT_EVERY, DEFAULT_SECONDS_PER_EXAMPLE};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -30,9 +30,14 @@ pub struct LearningCurveArgs {
     /// The online learner: refit after this many new examples.
     #[arg(long, default_value_t = DEFAULT_REFIT_EVERY, value_name = "N")]
     pub refit_every: usize,
-    /// The online learner's ε (share of decisions with a random expansion).
+    /// The online learner's ε: the share of decisions with a random expansion, or with
+    /// --explore-by uncertainty the rate at which a leaf of 100 typical examples is explored.
     #[arg(long, default_value_t = DEFAULT_EXPLORE, value_name = "EPS")]
     pub explore: f64,
+    /// How the online learner explores: epsilon (ε-greedy, uniform) or uncertainty (where the
+    /// model tree's leaf knows least, fading as the leaves fill).
+    #[arg(long, default_value_t = ExploreBy::Epsilon, value_name = "HOW")]
+    pub explore_by: ExploreBy,
     /// Robot seconds a refit takes per example.
     #[arg(long, default_value_t = DEFAULT_SECONDS_PER_EXAMPLE, value_name = "S")]
     pub refit_cost: f64,
@@ -66,11 +71,13 @@ pub fn run(args: LearningCurveArgs) -> anyhow::Result<()> {
         runs: args.runs.map(|r| r as usize),
         refit_every: args.refit_every,
         explore: args.explore,
+        explore_by: args.explore_by,
         seconds_per_example: args.refit_cost,
     };
     appeal_lab::online::OnlineConfig {
         refit_every: opts.refit_every,
         explore: opts.explore,
+        explore_by: opts.explore_by,
         seconds_per_example: opts.seconds_per_example,
         seed: 0,
         params: appeal_learn::ModelTree::params(),

@@ -12,7 +12,7 @@ use appeal_agent::PolicySpec;
 use appeal_lab::Scenario;
 use appeal_lab::collect::{append_examples, derive_seed, read_examples};
 use appeal_lab::online::{
-    DEFAULT_EXPLORE, DEFAULT_REFIT_EVERY, DEFAULT_SECONDS_PER_EXAMPLE, LearnerHandle, OnlineConfig,
+    DEFAULT_EXPLORE, DEFAULT_REFIT_EVERY, ExploreBy, DEFAULT_SECONDS_PER_EXAMPLE, LearnerHandle, OnlineConfig,
     OnlineLearner, Refit,
 };
 use appeal_learn::ModelTree;
@@ -41,9 +41,14 @@ pub struct LearnArgs {
     /// Refit the model after this many new examples.
     #[arg(long, default_value_t = DEFAULT_REFIT_EVERY, value_name = "N", requires = "learn")]
     pub refit_every: usize,
-    /// Share of decisions that take a uniformly drawn expansion (ε-greedy), seeded by --seed.
+    /// Share of decisions that take a uniformly drawn expansion (ε-greedy), seeded by --seed;
+    /// with --explore-by uncertainty, the rate at which a leaf of 100 typical examples is explored.
     #[arg(long, default_value_t = DEFAULT_EXPLORE, value_name = "EPS", requires = "learn")]
     pub explore: f64,
+    /// How decisions explore: epsilon (ε-greedy, uniform) or uncertainty (the candidate whose
+    /// model-tree leaf knows least, more often the less it knows, fading as the leaves fill).
+    #[arg(long, default_value_t = ExploreBy::Epsilon, value_name = "HOW", requires = "learn")]
+    pub explore_by: ExploreBy,
     /// Robot seconds a refit takes per example it is fitted on (when its model is ready).
     #[arg(long, default_value_t = DEFAULT_SECONDS_PER_EXAMPLE, value_name = "S", requires = "learn")]
     pub refit_cost: f64,
@@ -69,6 +74,7 @@ pub struct LearningReport {
     examples_after: usize,
     refit_every: usize,
     explore: f64,
+    explore_by: ExploreBy,
     refit_cost: f64,
     decisions: u64,
     explored: u64,
@@ -104,6 +110,7 @@ impl LearnArgs {
         let config = OnlineConfig {
             refit_every: self.refit_every,
             explore: self.explore,
+            explore_by: self.explore_by,
             seconds_per_example: self.refit_cost,
             seed: derive_seed(seed, 11),
             params: ModelTree::params().seed(seed),
@@ -190,6 +197,7 @@ impl OnlineRun {
             examples_after: self.before + self.added,
             refit_every: self.args.refit_every,
             explore: self.args.explore,
+            explore_by: self.args.explore_by,
             refit_cost: self.args.refit_cost,
             decisions,
             explored,

@@ -110,6 +110,27 @@ impl LearnedModel {
     pub fn tree(&self) -> &ModelTree {
         &self.tree
     }
+
+    /// The tree's input row for an ApproachPoint, and its length. At most a dozen inputs: a
+    /// stack buffer keeps the projection's inner loop allocation-free.
+    fn inputs_of(&self, features: &Features, expansion: f64) -> ([f64; 16], usize) {
+        let mut x = [0.0f64; 16];
+        let n = self.inputs.len().min(x.len());
+        for (slot, input) in x.iter_mut().zip(&self.inputs) {
+            *slot = match *input {
+                Input::Feature(i) => features.0[i],
+                Input::Expansion => expansion,
+            };
+        }
+        (x, n)
+    }
+
+    /// What the model knows about such an ApproachPoint: the examples its leaf was fitted on and
+    /// their RMSE.
+    pub fn leaf_stats(&self, features: &Features, expansion: f64) -> appeal_learn::LeafStats {
+        let (x, n) = self.inputs_of(features, expansion);
+        self.tree.leaf_stats(&x[..n])
+    }
 }
 
 impl CostModel for LearnedModel {
@@ -122,15 +143,7 @@ impl CostModel for LearnedModel {
     }
 
     fn raw_predict(&self, features: &Features, expansion: f64) -> f64 {
-        // At most a dozen inputs: a stack buffer keeps the projection's inner loop allocation-free.
-        let mut x = [0.0f64; 16];
-        let n = self.inputs.len().min(x.len());
-        for (slot, input) in x.iter_mut().zip(&self.inputs) {
-            *slot = match *input {
-                Input::Feature(i) => features.0[i],
-                Input::Expansion => expansion,
-            };
-        }
+        let (x, n) = self.inputs_of(features, expansion);
         self.tree.predict(&x[..n])
     }
 

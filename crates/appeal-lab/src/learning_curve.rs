@@ -29,7 +29,7 @@ use crate::collect::{
 use crate::experiment::ExperimentConfig;
 use crate::experiment::pipeline::{ExperimentError, experiment_scenario, tour};
 use crate::mission::{MissionOptions, run_mission};
-use crate::online::{OnlineConfig, OnlineLearner, Refit};
+use crate::online::{ExploreBy, OnlineConfig, OnlineLearner, Refit};
 use crate::scenario::Scenario;
 use crate::stats::{Bootstrap, RandomizedConfig, improvement_percent, randomized_paired_test};
 use appeal_agent::{
@@ -53,6 +53,7 @@ pub struct CurveOptions {
     /// The online learner's settings (its seed and fit parameters are the experiment's).
     pub refit_every: usize,
     pub explore: f64,
+    pub explore_by: ExploreBy,
     pub seconds_per_example: f64,
 }
 
@@ -63,6 +64,7 @@ impl Default for CurveOptions {
             runs: None,
             refit_every: crate::online::DEFAULT_REFIT_EVERY,
             explore: crate::online::DEFAULT_EXPLORE,
+            explore_by: ExploreBy::Epsilon,
             seconds_per_example: crate::online::DEFAULT_SECONDS_PER_EXAMPLE,
         }
     }
@@ -129,6 +131,7 @@ pub struct Curve {
     pub alpha: f64,
     pub refit_every: usize,
     pub explore: f64,
+    pub explore_by: ExploreBy,
     pub seconds_per_example: f64,
     pub rows: Vec<CurveRow>,
     /// The online arm's work: tasks, examples, decisions and explorations, robot seconds, refits.
@@ -194,7 +197,8 @@ impl Curve {
         let mut s = format!(
             "# Learning curve: {}\n\nPROJ's gain over DEFAULT on the tour of {} tasks ({} runs, \
              seed {}) by the examples learned from. Offline: RANDOM collection, the model fitted \
-             on the first n examples. Online: PROJ with ε = {} while working, refitted every {} \
+             on the first n examples. Online: PROJ exploring by {} (ε = {}) while working, \
+             refitted every {} \
              examples ({} robot s per example), the model in use when the robot had n examples. \
              p: randomized paired t-test, one-sided, P(PROJ not really faster than DEFAULT).\n\n\
              | arm | examples | model fitted on | tasks worked | rules | DEFAULT s/task | PROJ s/task | gain % [95 %] | p |\n\
@@ -203,6 +207,7 @@ impl Curve {
             self.tour_tasks,
             self.runs,
             self.seed,
+            self.explore_by,
             self.explore,
             self.refit_every,
             self.seconds_per_example
@@ -321,13 +326,14 @@ pub fn learning_curve(
 
     // Online: one robot working episode after episode, learning as it goes.
     progress(&format!(
-        "online: working with PROJ (ε = {}) until it has {max} examples",
-        opts.explore
+        "online: working with PROJ (exploring by {}, ε = {}) until it has {max} examples",
+        opts.explore_by, opts.explore
     ));
     let stream = derive_seed(config.seed, 5);
     let online_config = OnlineConfig {
         refit_every: opts.refit_every,
         explore: opts.explore,
+        explore_by: opts.explore_by,
         seconds_per_example: opts.seconds_per_example,
         seed: derive_seed(stream, 1),
         params: params.clone(),
@@ -525,6 +531,7 @@ pub fn learning_curve(
         alpha: config.stats.alpha,
         refit_every: opts.refit_every,
         explore: opts.explore,
+        explore_by: opts.explore_by,
         seconds_per_example: opts.seconds_per_example,
         rows,
         online_tasks: task_ends.len(),
@@ -624,6 +631,7 @@ resamples = 99
             runs: None,
             refit_every: 10,
             explore: 0.2,
+            explore_by: ExploreBy::Uncertainty,
             seconds_per_example: 0.01,
         };
         let curve = learning_curve(&config, &opts, &|_| {}).unwrap();

@@ -18,9 +18,19 @@
 //!
 //! **Exploration.** A policy that always takes what its model thinks best never learns about the
 //! expansions it does not take, and a model fitted on its own choices is wrong exactly where it
-//! would have to be right to change its mind. So at every decision, with probability
-//! [`OnlineConfig::explore`] (ε-greedy, default 0.1), the expansion is drawn uniformly instead,
-//! from a seeded stream drawn at every decision whether it explores or not.
+//! would have to be right to change its mind. Two ways ([`ExploreBy`]), both from a seeded stream
+//! drawn at every decision whether it explores or not:
+//! - **ε-greedy** (the default): with probability ε = [`OnlineConfig::explore`] (default 0.1) the
+//!   expansion is drawn uniformly instead. Simple, and it never stops paying for exploration.
+//! - **by the model's uncertainty**: each candidate's first ApproachPoint falls into a leaf of the
+//!   model tree fitted on `n` examples with RMSE `r`; the standard error of that leaf's mean is
+//!   `r/√n`. Measured against the standard error of a leaf of [`UNCERTAINTY_REFERENCE`] examples
+//!   with the whole tree's RMSE, `u = (r/r_tree)·√(100/n)`, the decision explores with
+//!   probability `min(1, ε·max u)` and takes the candidate of the largest `u` (directed: where the
+//!   model knows least). A leaf of 100 typical examples is explored at ε, one of 400 at ε/2, a
+//!   thinly learned corner almost always; as the leaves fill, exploration fades by itself (the
+//!   count-based bonus of UCB-style methods, here as a probability). Until the first model exists
+//!   both explore ε-greedily.
 //!
 //! **The fit.** Every refit fits a model tree on all examples with the given parameters (`appeal
 //! learn`'s defaults for `appeal run`, the experiment's `[learn]` in a learning curve), with no
@@ -30,8 +40,8 @@
 
 use crate::collect::{Example, examples_dataset, is_example};
 use appeal_agent::{
-    ApproachRecord, Choice, CostModel, ExpansionPolicy, LearnedModel, PolicySpec, PolicyStats,
-    ProjectionMode, Situation, World,
+    ApproachRecord, Choice, CostModel, ExpansionPolicy, LearnedModel, PathIndex, PolicySpec,
+    PolicyStats, ProjectionMode, Situation, World,
     expansion::{Running, Swap},
 };
 use appeal_learn::{LearnError, ModelTree, ModelTreeParams};
@@ -51,6 +61,8 @@ pub struct OnlineConfig {
     pub explore: f64,
     /// Robot seconds a refit takes per example it is fitted on (≥ 0): when its model is ready.
     pub seconds_per_example: f64,
+    /// How decisions explore.
+    pub explore_by: ExploreBy,
     /// Seed of the exploration stream.
     pub seed: u64,
     /// How each refit fits its model tree.
@@ -59,6 +71,43 @@ pub struct OnlineConfig {
 
 /// The default ε.
 pub const DEFAULT_EXPLORE: f64 = 0.1;
+
+/// How a learning robot explores (see the module documentation).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ExploreBy {
+    /// ε-greedy: a share ε of the decisions take a uniformly drawn expansion.
+    #[default]
+    Epsilon,
+    /// Directed: explore where the model's leaf knows least, more often the less it knows.
+    Uncertainty,
+}
+
+impl std::fmt::Display for ExploreBy {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            ExploreBy::Epsilon => "epsilon",
+            ExploreBy::Uncertainty => "uncertainty",
+        })
+    }
+}
+
+impl std::str::FromStr for ExploreBy {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "epsilon" | "epsilon-greedy" => Ok(ExploreBy::Epsilon),
+            "uncertainty" => Ok(ExploreBy::Uncertainty),
+            _ => Err(format!(
+                "`{}`: expected epsilon or uncertainty",
+                s.chars().take(40).collect::<String>()
+            )),
+        }
+    }
+}
+
+/// Examples in the leaf whose uncertainty is explored at exactly ε (with the tree's own RMSE).
+pub const UNCERTAINTY_REFERENCE: f64 = 100.0;
 /// The default number of new examples between refits.
 pub const DEFAULT_REFIT_EVERY: usize = 100;
 /// The default robot-time cost of a refit per example, s: 7 s of robot time for 7000 examples.
@@ -74,6 +123,7 @@ impl OnlineConfig {
         OnlineConfig {
             refit_every: DEFAULT_REFIT_EVERY,
             explore: DEFAULT_EXPLORE,
+            explore_by: ExploreBy::Epsilon,
             seconds_per_example: DEFAULT_SECONDS_PER_EXAMPLE,
             seed,
             params,
@@ -178,6 +228,8 @@ pub struct OnlineLearner {
     /// The policy deciding now: DEFAULT until a model exists, then `base` with the newest model.
     inner: Box<dyn ExpansionPolicy>,
     model: Option<Arc<ModelTree>>,
+    /// The same model as the policies use it (for the uncertainty of their candidates).
+    learned: Option<Arc<LearnedModel>>,
     /// Whether the last decision explored (the inner policy did not choose it).
     explored_last: bool,
     refits: Vec<Refit>,
@@ -221,6 +273,7 @@ impl OnlineLearner {
                     source,
                 })?,
             model: None,
+            learned: None,
             explored_last: false,
             refits: Vec::new(),
             decisions: 0,
@@ -289,12 +342,12 @@ impl OnlineLearner {
             "learned online from {} examples",
             self.refits[refit].examples
         );
-        let model: Arc<dyn CostModel> =
-            Arc::new(LearnedModel::from_tree((*tree).clone(), &source)?);
-        let inner = self.build(Some(model))?;
+        let learned = Arc::new(LearnedModel::from_tree((*tree).clone(), &source)?);
+        let inner = self.build(Some(Arc::clone(&learned) as Arc<dyn CostModel>))?;
         self.replace_inner(inner);
         self.refits[refit].tree = Some(Arc::clone(&tree));
         self.model = Some(tree);
+        self.learned = Some(learned);
         Ok(())
     }
 
@@ -398,13 +451,10 @@ impl OnlineLearner {
     /// exists when `base` needs one): the page's policy menu while the robot learns. The
     /// examples, the refits and the exploration stream go on.
     pub fn set_base(&mut self, base: PolicySpec) -> Result<(), OnlineError> {
-        let model: Option<Arc<dyn CostModel>> = match &self.model {
-            Some(tree) => Some(Arc::new(LearnedModel::from_tree(
-                (**tree).clone(),
-                "learned online",
-            )?)),
-            None => None,
-        };
+        let model = self
+            .learned
+            .as_ref()
+            .map(|m| Arc::clone(m) as Arc<dyn CostModel>);
         let old = self.base;
         self.base = base;
         let inner = if base.needs_model() && model.is_none() {
@@ -457,12 +507,18 @@ impl ExpansionPolicy for LearnerHandle {
         l.decisions += 1;
         let draw: f64 = l.rng.random();
         let pick = l.rng.random_range(0..s.candidates.len());
-        l.explored_last = draw < l.config.explore;
-        if l.explored_last {
-            l.explored += 1;
-            Choice::plain(pick)
-        } else {
-            l.inner.choose(s)
+        let u = match (l.config.explore_by, &l.learned) {
+            (ExploreBy::Uncertainty, Some(model)) => Some(uncertainties(model, s)),
+            _ => None,
+        };
+        let explore = explored_candidate(l.config.explore, draw, pick, u.as_deref());
+        l.explored_last = explore.is_some();
+        match explore {
+            Some(index) => {
+                l.explored += 1;
+                Choice::plain(index)
+            }
+            None => l.inner.choose(s),
         }
     }
 
@@ -495,6 +551,43 @@ impl ExpansionPolicy for LearnerHandle {
         l.learned_at.push(now.as_secs_f64());
         l.maybe_refit(now);
     }
+}
+
+/// The candidate a decision explores, if it does: with the candidates' uncertainties `u`, the
+/// most uncertain one (ties: the first from `pick` on) with probability `min(1, ε·max u)`;
+/// without, `pick` with probability ε. `draw` is uniform in [0, 1), `pick` a uniform index.
+fn explored_candidate(epsilon: f64, draw: f64, pick: usize, u: Option<&[f64]>) -> Option<usize> {
+    match u {
+        Some(u) if !u.is_empty() => {
+            let n = u.len();
+            let most = (0..n)
+                .map(|k| (pick + k) % n)
+                .fold(pick % n, |best, i| if u[i] > u[best] { i } else { best });
+            (draw < (epsilon * u[most]).min(1.0)).then_some(most)
+        }
+        _ => (draw < epsilon).then_some(pick),
+    }
+}
+
+/// For each candidate, how little `model` knows about its first ApproachPoint: the standard error
+/// of its leaf's mean, `r/√n`, over that of a leaf of [`UNCERTAINTY_REFERENCE`] examples with the
+/// tree's RMSE (see the module documentation).
+fn uncertainties(model: &LearnedModel, s: &Situation<'_>) -> Vec<f64> {
+    let tree_rmse = model.tree().summary().grow.rmse;
+    let index = PathIndex::new(s.world, s.path);
+    s.candidates
+        .iter()
+        .map(|c| {
+            let leaf = model.leaf_stats(&index.features(s.pose, 0.0, c.s_end), c.distance);
+            // As `leaf_spread`: a leaf that fitted its few examples exactly claims no certainty.
+            let r = if tree_rmse > 0.0 {
+                leaf.rmse.max(0.1 * tree_rmse) / tree_rmse
+            } else {
+                1.0
+            };
+            r * (UNCERTAINTY_REFERENCE / leaf.n.max(1) as f64).sqrt()
+        })
+        .collect()
 }
 
 #[cfg(test)]
@@ -594,6 +687,26 @@ mod tests {
         assert_eq!(new.len(), 20);
         assert!(l.take_new().is_empty());
         assert_eq!(l.examples().len(), 60);
+    }
+
+    #[test]
+    fn exploration_by_uncertainty_goes_where_the_model_knows_least() {
+        // ε-greedy: the drawn candidate, a share ε of the time.
+        assert_eq!(explored_candidate(0.1, 0.05, 2, None), Some(2));
+        assert_eq!(explored_candidate(0.1, 0.15, 2, None), None);
+        // By uncertainty: the most uncertain candidate, with probability ε·u.
+        let u = [1.0, 4.0, 1.0];
+        assert_eq!(explored_candidate(0.1, 0.35, 0, Some(&u)), Some(1));
+        assert_eq!(explored_candidate(0.1, 0.45, 0, Some(&u)), None);
+        // A leaf the model knows as well as the reference one: explored at ε, as ε-greedy.
+        assert_eq!(explored_candidate(0.1, 0.09, 0, Some(&[1.0; 3])), Some(0));
+        assert_eq!(explored_candidate(0.1, 0.11, 0, Some(&[1.0; 3])), None);
+        // Ties go to the first from the drawn index on; certainty is capped at always.
+        assert_eq!(explored_candidate(0.1, 0.0, 2, Some(&[2.0, 1.0, 2.0])), Some(2));
+        assert_eq!(explored_candidate(0.1, 0.0, 1, Some(&[2.0, 1.0, 2.0])), Some(2));
+        assert_eq!(explored_candidate(0.5, 0.99, 0, Some(&[1.0, 30.0])), Some(1));
+        // A well-known region is explored less than ε.
+        assert_eq!(explored_candidate(0.1, 0.06, 0, Some(&[0.5, 0.4])), None);
     }
 
     #[test]

@@ -36,7 +36,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::dataset::Dataset;
 use crate::error::LearnError;
-use crate::tree::{ModelTree, Node};
+use crate::tree::ModelTree;
 
 /// The levels a calibration keeps quantiles for (the reliability plot's nominal coverages).
 pub const LEVELS: [f64; 6] = [0.5, 0.6, 0.7, 0.8, 0.9, 0.95];
@@ -259,24 +259,7 @@ impl ModelTree {
     /// The spread σ of the leaf `x` falls into: its training RMSE, at least a tenth of the whole
     /// tree's (and never 0).
     pub fn leaf_spread(&self, x: &[f64]) -> f64 {
-        let mut i = 0;
-        let rmse = loop {
-            match &self.nodes[i] {
-                Node::Split {
-                    feature,
-                    threshold,
-                    left,
-                    right,
-                } => {
-                    i = if x[*feature] <= *threshold {
-                        *left
-                    } else {
-                        *right
-                    }
-                }
-                Node::Leaf { rmse, .. } => break *rmse,
-            }
-        };
+        let rmse = self.leaf_stats(x).rmse;
         let floor = 0.1 * self.summary.grow.rmse;
         rmse.max(if floor.is_finite() { floor } else { 0.0 })
             .max(1e-9)
@@ -441,6 +424,42 @@ mod tests {
         assert_eq!(c.interval(10.0, 2.0, 0.8), Some([14.0, 46.0]));
         assert_eq!(c.interval(10.0, 2.0, 0.95), None);
         assert!(Conformal::fit(&[], Spread::LeafRmse).levels.is_empty());
+    }
+
+    /// The leaf statistics say where the tree learned from few examples and how well it fits.
+    #[test]
+    fn leaf_stats_count_the_examples_of_each_leaf() {
+        // Nine in ten examples at x < 5; the few beyond are noisy.
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let rows: Vec<Vec<f64>> = (0..1000)
+            .map(|i| {
+                let x: f64 = rng.random_range(0.0..5.0);
+                vec![if i % 10 == 0 { x + 5.0 } else { x }]
+            })
+            .collect();
+        let y: Vec<f64> = rows
+            .iter()
+            .map(|r| {
+                let e: f64 = rng.random_range(-1.0..1.0);
+                if r[0] < 5.0 { 2.0 * r[0] + 0.1 * e } else { 30.0 + 5.0 * e }
+            })
+            .collect();
+        let data = Dataset::new(vec!["x".into()], "y", rows.clone(), y).unwrap();
+        let tree = ModelTree::params().fit(&data).unwrap();
+        let (dense, sparse) = (tree.leaf_stats(&[2.0]), tree.leaf_stats(&[8.0]));
+        assert!(sparse.n < dense.n && sparse.n <= 100, "{dense:?} {sparse:?}");
+        assert!(sparse.rmse > 10.0 * dense.rmse, "{dense:?} {sparse:?}");
+        // Every training example is in exactly one leaf.
+        let mut leaves: Vec<(usize, u64)> = rows
+            .iter()
+            .map(|r| {
+                let l = tree.leaf_stats(r);
+                (l.n, l.rmse.to_bits())
+            })
+            .collect();
+        leaves.sort_unstable();
+        leaves.dedup();
+        assert_eq!(leaves.iter().map(|l| l.0).sum::<usize>(), 1000);
     }
 
     /// Two regimes (x < 5: y = 2x with little noise; beyond: y = 20 + x/2 with much more), the

@@ -90,6 +90,14 @@ impl ModelTree {
             self.feature_names.len(),
             "ModelTree::predict needs one value per feature"
         );
+        match self.leaf_of(x) {
+            Node::Leaf { model, bounds, .. } => bounded(model.predict(x), *bounds),
+            Node::Split { .. } => unreachable!("leaf_of ends at a leaf"),
+        }
+    }
+
+    /// The leaf `x` falls into.
+    fn leaf_of(&self, x: &[f64]) -> &Node {
         let mut i = 0;
         loop {
             match &self.nodes[i] {
@@ -105,8 +113,17 @@ impl ModelTree {
                         *right
                     }
                 }
-                Node::Leaf { model, bounds, .. } => return bounded(model.predict(x), *bounds),
+                leaf @ Node::Leaf { .. } => return leaf,
             }
+        }
+    }
+
+    /// How many training examples the leaf `x` falls into was fitted on, and their RMSE: what
+    /// the model knows there (an online learner explores where it knows least).
+    pub fn leaf_stats(&self, x: &[f64]) -> crate::LeafStats {
+        match self.leaf_of(x) {
+            Node::Leaf { n, rmse, .. } => crate::LeafStats { n: *n, rmse: *rmse },
+            Node::Split { .. } => unreachable!("leaf_of ends at a leaf"),
         }
     }
 
