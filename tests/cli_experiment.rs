@@ -122,3 +122,46 @@ fn record_writes_one_mcap_per_tour_and_a_proj_tour_replays_to_its_decisions() {
     assert_eq!(report["agree"], true);
     assert!(report["recorded_decisions"].as_u64().unwrap() > 0);
 }
+
+#[test]
+fn a_method_that_learns_online_is_compared_and_its_runs_drive_again_the_same() {
+    let text = TINY.replace(
+        "methods = [\"default\", \"proj\"]",
+        "methods = [\"default\", \"proj\", \"proj:online\"]",
+    ) + "[online]\nrefit_every = 5\nexplore_by = \"thompson\"\nexplore = 0.3\n";
+    // `--record` drives every run again and fails unless it reports exactly what the
+    // experiment's run did: the learner's refits and explorations are a function of the seed.
+    let (o, _, out, _dir) = experiment(&text, &["--runs", "1", "--record"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let times = std::fs::read_to_string(out.join("times.csv")).unwrap();
+    assert_eq!(
+        times
+            .lines()
+            .filter(|l| l.starts_with("PROJ-ONLINE,"))
+            .count(),
+        2,
+        "{times}"
+    );
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(
+        report.contains("-ONLINE learns while it works") && report.contains("thompson"),
+        "{report}"
+    );
+    assert!(out.join("recordings/proj-online-run0.mcap").exists());
+    // The same experiment again: the same times, bit for bit.
+    let (again, _, out2, _dir2) = experiment(&text, &["--runs", "1"]);
+    assert!(again.status.success());
+    assert_eq!(
+        std::fs::read_to_string(out2.join("times.csv")).unwrap(),
+        times
+    );
+    // A method name that is not one says how to name a learning one.
+    let bad = TINY.replace("\"proj\"]", "\"proj:learning\"]");
+    let (o, _, _, _d) = experiment(&bad, &["--runs", "1"]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("proj:learning") && err.contains(":online"),
+        "{err}"
+    );
+}

@@ -5,7 +5,9 @@ use super::common::{prepare_out_dir, write_file};
 use anyhow::{Context, bail};
 use appeal_lab::experiment::ExperimentConfig;
 use appeal_lab::learning_curve::{CurveOptions, curve_png, learning_curve};
-use appeal_lab::online::{DEFAULT_EXPLORE, ExploreBy, DEFAULT_REFIT_EVERY, DEFAULT_SECONDS_PER_EXAMPLE};
+use appeal_lab::online::{
+    DEFAULT_EXPLORE, DEFAULT_REFIT_EVERY, DEFAULT_SECONDS_PER_EXAMPLE, ExploreBy,
+};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -30,12 +32,12 @@ pub struct LearningCurveArgs {
     /// The online learner: refit after this many new examples.
     #[arg(long, default_value_t = DEFAULT_REFIT_EVERY, value_name = "N")]
     pub refit_every: usize,
-    /// The online learner's ε: the share of decisions with a random expansion, or with
-    /// --explore-by uncertainty the rate at which a leaf of 100 typical examples is explored.
+    /// The online learner's ε: the share of decisions with a random expansion (with
+    /// --explore-by thompson: only until the first model).
     #[arg(long, default_value_t = DEFAULT_EXPLORE, value_name = "EPS")]
     pub explore: f64,
-    /// How the online learner explores: epsilon (ε-greedy, uniform) or uncertainty (where the
-    /// model tree's leaf knows least, fading as the leaves fill).
+    /// How the online learner explores: epsilon (ε-greedy, uniform) or thompson (by the model's
+    /// uncertainty: each decision by one of 5 trees fitted on bootstrap resamples).
     #[arg(long, default_value_t = ExploreBy::Epsilon, value_name = "HOW")]
     pub explore_by: ExploreBy,
     /// Robot seconds a refit takes per example.

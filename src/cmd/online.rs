@@ -12,8 +12,8 @@ use appeal_agent::PolicySpec;
 use appeal_lab::Scenario;
 use appeal_lab::collect::{append_examples, derive_seed, read_examples};
 use appeal_lab::online::{
-    DEFAULT_EXPLORE, DEFAULT_REFIT_EVERY, ExploreBy, DEFAULT_SECONDS_PER_EXAMPLE, LearnerHandle, OnlineConfig,
-    OnlineLearner, Refit,
+    DEFAULT_EXPLORE, DEFAULT_REFIT_EVERY, DEFAULT_SECONDS_PER_EXAMPLE, ExploreBy, LearnerHandle,
+    OnlineConfig, OnlineLearner, Refit,
 };
 use appeal_learn::ModelTree;
 use serde::Serialize;
@@ -41,12 +41,13 @@ pub struct LearnArgs {
     /// Refit the model after this many new examples.
     #[arg(long, default_value_t = DEFAULT_REFIT_EVERY, value_name = "N", requires = "learn")]
     pub refit_every: usize,
-    /// Share of decisions that take a uniformly drawn expansion (ε-greedy), seeded by --seed;
-    /// with --explore-by uncertainty, the rate at which a leaf of 100 typical examples is explored.
+    /// Share of decisions that take a uniformly drawn expansion (ε-greedy), seeded by --seed
+    /// (with --explore-by thompson: only until the first model).
     #[arg(long, default_value_t = DEFAULT_EXPLORE, value_name = "EPS", requires = "learn")]
     pub explore: f64,
-    /// How decisions explore: epsilon (ε-greedy, uniform) or uncertainty (the candidate whose
-    /// model-tree leaf knows least, more often the less it knows, fading as the leaves fill).
+    /// How decisions explore: epsilon (ε-greedy, uniform) or thompson (by the model's
+    /// uncertainty: each decision by one of 5 trees fitted on bootstrap resamples, so the robot
+    /// explores where the data leave the choice open, less and less as they pile up).
     #[arg(long, default_value_t = ExploreBy::Epsilon, value_name = "HOW", requires = "learn")]
     pub explore_by: ExploreBy,
     /// Robot seconds a refit takes per example it is fitted on (when its model is ready).

@@ -4,6 +4,7 @@ use anyhow::{Context, bail};
 use appeal_agent::{CostModel, LearnedModel, ProjectionMode};
 use appeal_lab::collect::derive_seed;
 use appeal_lab::experiment::ExperimentResult;
+use appeal_lab::experiment::pipeline::{evaluation_policy, online_start};
 use appeal_lab::{MissionOptions, Scenario, run_mission_observed};
 use appeal_record::{RecordOptions, RecordedRun, Recorder, RunSource, RunSpec};
 use std::path::{Path, PathBuf};
@@ -111,6 +112,7 @@ pub fn record_experiment(
         result.model.tree.clone(),
         &result.model.origin,
     )?);
+    let online_start = online_start(&result.config, &result.examples, &result.episodes_of);
     let mut closed = result.tour.clone();
     closed.push(result.tour[0]);
     let chosen: Vec<_> = result
@@ -139,11 +141,13 @@ pub fn record_experiment(
                 record_scan_every: 1,
             };
             let mut recorder = start(&path, &args, force, &spec)?;
-            let policy = run.method.build(
+            let policy = evaluation_policy(
+                &result.config,
                 &result.scenario.world,
-                policy_seed,
-                Some(Arc::clone(&cost)),
-                ProjectionMode::Synchronous,
+                run.method,
+                run.seed,
+                &cost,
+                &online_start,
             )?;
             let again = run_mission_observed(
                 &result.scenario,

@@ -124,13 +124,6 @@ impl LearnedModel {
         }
         (x, n)
     }
-
-    /// What the model knows about such an ApproachPoint: the examples its leaf was fitted on and
-    /// their RMSE.
-    pub fn leaf_stats(&self, features: &Features, expansion: f64) -> appeal_learn::LeafStats {
-        let (x, n) = self.inputs_of(features, expansion);
-        self.tree.leaf_stats(&x[..n])
-    }
 }
 
 impl CostModel for LearnedModel {

@@ -631,7 +631,7 @@ resamples = 99
             runs: None,
             refit_every: 10,
             explore: 0.2,
-            explore_by: ExploreBy::Uncertainty,
+            explore_by: ExploreBy::Thompson,
             seconds_per_example: 0.01,
         };
         let curve = learning_curve(&config, &opts, &|_| {}).unwrap();

@@ -22,15 +22,16 @@
 //! drawn at every decision whether it explores or not:
 //! - **ε-greedy** (the default): with probability ε = [`OnlineConfig::explore`] (default 0.1) the
 //!   expansion is drawn uniformly instead. Simple, and it never stops paying for exploration.
-//! - **by the model's uncertainty**: each candidate's first ApproachPoint falls into a leaf of the
-//!   model tree fitted on `n` examples with RMSE `r`; the standard error of that leaf's mean is
-//!   `r/√n`. Measured against the standard error of a leaf of [`UNCERTAINTY_REFERENCE`] examples
-//!   with the whole tree's RMSE, `u = (r/r_tree)·√(100/n)`, the decision explores with
-//!   probability `min(1, ε·max u)` and takes the candidate of the largest `u` (directed: where the
-//!   model knows least). A leaf of 100 typical examples is explored at ε, one of 400 at ε/2, a
-//!   thinly learned corner almost always; as the leaves fill, exploration fades by itself (the
-//!   count-based bonus of UCB-style methods, here as a probability). Until the first model exists
-//!   both explore ε-greedily.
+//! - **Thompson sampling by the model's uncertainty** (`thompson`): every refit also fits
+//!   [`ENSEMBLE`] trees on bootstrap resamples of the examples, and every decision is taken by the
+//!   base policy with one of them, drawn at random (bootstrapped Thompson sampling: Eckles and
+//!   Kaptein 2014; Osband et al. 2016). Where the data leave the durations uncertain the resampled
+//!   trees disagree and the decisions vary; where they are clear the trees agree and the robot
+//!   takes what the model thinks best. So exploration goes where the model is unsure *and* it
+//!   matters to the decision, and fades as the data pile up, with no ε to tune. An explored
+//!   decision is counted when the drawn tree's choice differs from the full model's (which is
+//!   computed for the count only, never charged). The fits cost `1 + ENSEMBLE` times the robot
+//!   time of one. Until the first model exists it explores ε-greedily.
 //!
 //! **The fit.** Every refit fits a model tree on all examples with the given parameters (`appeal
 //! learn`'s defaults for `appeal run`, the experiment's `[learn]` in a learning curve), with no
@@ -40,8 +41,8 @@
 
 use crate::collect::{Example, examples_dataset, is_example};
 use appeal_agent::{
-    ApproachRecord, Choice, CostModel, ExpansionPolicy, LearnedModel, PathIndex, PolicySpec,
-    PolicyStats, ProjectionMode, Situation, World,
+    ApproachRecord, Choice, CostModel, ExpansionPolicy, LearnedModel, PolicySpec, PolicyStats,
+    ProjectionMode, Situation, World,
     expansion::{Running, Swap},
 };
 use appeal_learn::{LearnError, ModelTree, ModelTreeParams};
@@ -79,15 +80,15 @@ pub enum ExploreBy {
     /// ε-greedy: a share ε of the decisions take a uniformly drawn expansion.
     #[default]
     Epsilon,
-    /// Directed: explore where the model's leaf knows least, more often the less it knows.
-    Uncertainty,
+    /// Thompson sampling: each decision by a tree fitted on a bootstrap resample.
+    Thompson,
 }
 
 impl std::fmt::Display for ExploreBy {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(match self {
             ExploreBy::Epsilon => "epsilon",
-            ExploreBy::Uncertainty => "uncertainty",
+            ExploreBy::Thompson => "thompson",
         })
     }
 }
@@ -97,17 +98,17 @@ impl std::str::FromStr for ExploreBy {
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         match s.trim().to_ascii_lowercase().as_str() {
             "epsilon" | "epsilon-greedy" => Ok(ExploreBy::Epsilon),
-            "uncertainty" => Ok(ExploreBy::Uncertainty),
+            "thompson" => Ok(ExploreBy::Thompson),
             _ => Err(format!(
-                "`{}`: expected epsilon or uncertainty",
+                "`{}`: expected epsilon or thompson",
                 s.chars().take(40).collect::<String>()
             )),
         }
     }
 }
 
-/// Examples in the leaf whose uncertainty is explored at exactly ε (with the tree's own RMSE).
-pub const UNCERTAINTY_REFERENCE: f64 = 100.0;
+/// Trees fitted on bootstrap resamples at every refit, for Thompson sampling.
+pub const ENSEMBLE: usize = 5;
 /// The default number of new examples between refits.
 pub const DEFAULT_REFIT_EVERY: usize = 100;
 /// The default robot-time cost of a refit per example, s: 7 s of robot time for 7000 examples.
@@ -196,11 +197,38 @@ pub struct Refit {
     pub tree: Option<Arc<ModelTree>>,
 }
 
+/// A refit's trees: the model on all examples, and the bootstrap ones (Thompson sampling only).
+struct Fitted {
+    tree: ModelTree,
+    members: Vec<ModelTree>,
+}
+
+/// Fits the model on `data` and `members` trees on bootstrap resamples of it (resample `k` drawn
+/// from `seed` and `k`, so a refit's trees depend on its examples and the seed only).
+fn fit_all(
+    params: &ModelTreeParams,
+    data: &appeal_learn::Dataset,
+    members: usize,
+    seed: u64,
+) -> Result<Fitted, LearnError> {
+    let tree = params.fit(data)?;
+    let members = (0..members)
+        .map(|k| {
+            let mut rng = ChaCha8Rng::seed_from_u64(crate::collect::derive_seed(seed, k as u64));
+            let rows: Vec<usize> = (0..data.len())
+                .map(|_| rng.random_range(0..data.len()))
+                .collect();
+            params.fit(&data.subset(&rows))
+        })
+        .collect::<Result<_, _>>()?;
+    Ok(Fitted { tree, members })
+}
+
 /// A refit on its way.
 struct Pending {
     refit: usize,
     ready: Duration,
-    job: JoinHandle<Result<ModelTree, LearnError>>,
+    job: JoinHandle<Result<Fitted, LearnError>>,
 }
 
 /// The robot learning while it works. Share it as a [`LearnerHandle`]: one clone is the
@@ -228,8 +256,13 @@ pub struct OnlineLearner {
     /// The policy deciding now: DEFAULT until a model exists, then `base` with the newest model.
     inner: Box<dyn ExpansionPolicy>,
     model: Option<Arc<ModelTree>>,
-    /// The same model as the policies use it (for the uncertainty of their candidates).
+    /// The same model as the policies use it.
     learned: Option<Arc<LearnedModel>>,
+    /// Thompson sampling: the bootstrap trees of the last refit, and the base policy with each.
+    member_models: Vec<Arc<LearnedModel>>,
+    members: Vec<Box<dyn ExpansionPolicy>>,
+    /// The member that took the last decision (it answers `poll`).
+    member_last: Option<usize>,
     /// Whether the last decision explored (the inner policy did not choose it).
     explored_last: bool,
     refits: Vec<Refit>,
@@ -274,6 +307,9 @@ impl OnlineLearner {
                 })?,
             model: None,
             learned: None,
+            member_models: Vec::new(),
+            members: Vec::new(),
+            member_last: None,
             explored_last: false,
             refits: Vec::new(),
             decisions: 0,
@@ -299,12 +335,20 @@ impl OnlineLearner {
             });
             // A fit that fails (too few distinct examples, say) leaves the robot without a model,
             // as before it had data; the refit says why.
+            let members = learner.ensemble_size();
             let fitted = examples_dataset(&learner.examples)
-                .and_then(|data| learner.config.params.fit(&data))
+                .and_then(|data| {
+                    fit_all(
+                        &learner.config.params,
+                        &data,
+                        members,
+                        learner.refit_seed(0),
+                    )
+                })
                 .map_err(OnlineError::from)
-                .and_then(|tree| {
-                    let rules = tree.n_leaves();
-                    learner.install(tree, 0).map(|()| rules)
+                .and_then(|fitted| {
+                    let rules = fitted.tree.n_leaves();
+                    learner.install(fitted, 0).map(|()| rules)
                 });
             match fitted {
                 Ok(rules) => {
@@ -335,16 +379,44 @@ impl OnlineLearner {
             })
     }
 
-    /// Swaps `tree` in (refit number `refit`): the base policy with it decides from now on.
-    fn install(&mut self, tree: ModelTree, refit: usize) -> Result<(), OnlineError> {
-        let tree = Arc::new(tree.with_target_unit(Some("s".into())));
+    /// Bootstrap trees per refit: [`ENSEMBLE`] for Thompson sampling, none for ε-greedy.
+    fn ensemble_size(&self) -> usize {
+        match self.config.explore_by {
+            ExploreBy::Epsilon => 0,
+            ExploreBy::Thompson => ENSEMBLE,
+        }
+    }
+
+    /// The seed of refit `refit`'s bootstrap resamples.
+    fn refit_seed(&self, refit: usize) -> u64 {
+        crate::collect::derive_seed(self.config.seed, 100 + refit as u64)
+    }
+
+    /// Swaps the refit number `refit`'s trees in: the base policy with them decides from now on.
+    fn install(&mut self, fitted: Fitted, refit: usize) -> Result<(), OnlineError> {
+        let tree = Arc::new(fitted.tree.with_target_unit(Some("s".into())));
         let source = format!(
             "learned online from {} examples",
             self.refits[refit].examples
         );
         let learned = Arc::new(LearnedModel::from_tree((*tree).clone(), &source)?);
         let inner = self.build(Some(Arc::clone(&learned) as Arc<dyn CostModel>))?;
+        let member_models = fitted
+            .members
+            .into_iter()
+            .enumerate()
+            .map(|(k, t)| {
+                LearnedModel::from_tree(
+                    t.with_target_unit(Some("s".into())),
+                    &format!("{source}, bootstrap resample {k}"),
+                )
+                .map(Arc::new)
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let members = self.build_members(&member_models)?;
         self.replace_inner(inner);
+        self.replace_members(members);
+        self.member_models = member_models;
         self.refits[refit].tree = Some(Arc::clone(&tree));
         self.model = Some(tree);
         self.learned = Some(learned);
@@ -359,10 +431,14 @@ impl OnlineLearner {
         }
         let n = self.examples.len();
         self.fitted_at = n;
-        let cost = Duration::from_secs_f64(n as f64 * self.config.seconds_per_example);
+        let members = self.ensemble_size();
+        let cost = Duration::from_secs_f64(
+            n as f64 * self.config.seconds_per_example * (1 + members) as f64,
+        );
         let params = self.config.params.clone();
         let data = examples_dataset(&self.examples);
-        let job = std::thread::spawn(move || params.fit(&data?));
+        let seed = self.refit_seed(self.refits.len());
+        let job = std::thread::spawn(move || fit_all(&params, &data?, members, seed));
         self.refits.push(Refit {
             examples: n,
             asked: now.as_secs_f64(),
@@ -389,9 +465,9 @@ impl OnlineLearner {
             .job
             .join()
             .unwrap_or_else(|_| Err(LearnError::InvalidData("the refit thread panicked".into())));
-        let result = fitted.map_err(OnlineError::from).and_then(|tree| {
-            let rules = tree.n_leaves();
-            self.install(tree, p.refit).map(|()| rules)
+        let result = fitted.map_err(OnlineError::from).and_then(|fitted| {
+            let rules = fitted.tree.n_leaves();
+            self.install(fitted, p.refit).map(|()| rules)
         });
         match result {
             Ok(rules) => {
@@ -472,13 +548,41 @@ impl OnlineLearner {
             method: PolicySpec::Default,
             source,
         })?;
+        let members = self.build_members(&self.member_models)?;
         self.replace_inner(inner);
+        self.replace_members(members);
         Ok(())
+    }
+
+    /// The base policy with each bootstrap tree.
+    fn build_members(
+        &self,
+        models: &[Arc<LearnedModel>],
+    ) -> Result<Vec<Box<dyn ExpansionPolicy>>, OnlineError> {
+        models
+            .iter()
+            .map(|m| self.build(Some(Arc::clone(m) as Arc<dyn CostModel>)))
+            .collect()
+    }
+
+    fn replace_members(&mut self, members: Vec<Box<dyn ExpansionPolicy>>) {
+        for old in std::mem::replace(&mut self.members, members) {
+            self.retire(old);
+        }
+        self.member_last = None;
     }
 
     /// `inner` decides from now on; the old one's statistics are kept.
     fn replace_inner(&mut self, inner: Box<dyn ExpansionPolicy>) {
         let old = std::mem::replace(&mut self.inner, inner);
+        // Beside Thompson members the full model only counted explorations: not its searches.
+        if self.members.is_empty() {
+            self.retire(old);
+        }
+    }
+
+    /// Keeps the statistics of a policy that decides no more.
+    fn retire(&mut self, old: Box<dyn ExpansionPolicy>) {
         if let Some(s) = old.stats() {
             self.retired = Some(match self.retired.take() {
                 Some(r) => r + s,
@@ -507,27 +611,39 @@ impl ExpansionPolicy for LearnerHandle {
         l.decisions += 1;
         let draw: f64 = l.rng.random();
         let pick = l.rng.random_range(0..s.candidates.len());
-        let u = match (l.config.explore_by, &l.learned) {
-            (ExploreBy::Uncertainty, Some(model)) => Some(uncertainties(model, s)),
-            _ => None,
-        };
-        let explore = explored_candidate(l.config.explore, draw, pick, u.as_deref());
-        l.explored_last = explore.is_some();
-        match explore {
-            Some(index) => {
+        l.explored_last = false;
+        l.member_last = None;
+        if !l.members.is_empty() {
+            // Thompson sampling: a bootstrap tree decides; explored when the full model would
+            // not have chosen the same (its choice is for the count only: nothing is charged).
+            let n = l.members.len();
+            let k = l.rng.random_range(0..n);
+            l.member_last = Some(k);
+            let choice = l.members[k].choose(s);
+            if l.inner.choose(s).index != choice.index {
                 l.explored += 1;
-                Choice::plain(index)
             }
-            None => l.inner.choose(s),
+            return choice;
         }
+        if draw < l.config.explore {
+            l.explored_last = true;
+            l.explored += 1;
+            return Choice::plain(pick);
+        }
+        l.inner.choose(s)
     }
 
     fn stats(&self) -> Option<PolicyStats> {
         let l = self.lock();
-        match (l.retired.clone(), l.inner.stats()) {
-            (Some(a), Some(b)) => Some(a + b),
-            (a, b) => a.or(b),
-        }
+        // With Thompson sampling the members decided; the full model only counted.
+        let live: Vec<PolicyStats> = if l.members.is_empty() {
+            l.inner.stats().into_iter().collect()
+        } else {
+            l.members.iter().filter_map(|m| m.stats()).collect()
+        };
+        live.into_iter()
+            .chain(l.retired.clone())
+            .reduce(|a, b| a + b)
     }
 
     fn poll(&mut self, running: &Running<'_>) -> Option<Swap> {
@@ -535,7 +651,10 @@ impl ExpansionPolicy for LearnerHandle {
         if l.explored_last {
             return None;
         }
-        l.inner.poll(running)
+        match l.member_last {
+            Some(k) => l.members[k].poll(running),
+            None => l.inner.poll(running),
+        }
     }
 
     fn observe(&mut self, record: &ApproachRecord) {
@@ -551,43 +670,6 @@ impl ExpansionPolicy for LearnerHandle {
         l.learned_at.push(now.as_secs_f64());
         l.maybe_refit(now);
     }
-}
-
-/// The candidate a decision explores, if it does: with the candidates' uncertainties `u`, the
-/// most uncertain one (ties: the first from `pick` on) with probability `min(1, ε·max u)`;
-/// without, `pick` with probability ε. `draw` is uniform in [0, 1), `pick` a uniform index.
-fn explored_candidate(epsilon: f64, draw: f64, pick: usize, u: Option<&[f64]>) -> Option<usize> {
-    match u {
-        Some(u) if !u.is_empty() => {
-            let n = u.len();
-            let most = (0..n)
-                .map(|k| (pick + k) % n)
-                .fold(pick % n, |best, i| if u[i] > u[best] { i } else { best });
-            (draw < (epsilon * u[most]).min(1.0)).then_some(most)
-        }
-        _ => (draw < epsilon).then_some(pick),
-    }
-}
-
-/// For each candidate, how little `model` knows about its first ApproachPoint: the standard error
-/// of its leaf's mean, `r/√n`, over that of a leaf of [`UNCERTAINTY_REFERENCE`] examples with the
-/// tree's RMSE (see the module documentation).
-fn uncertainties(model: &LearnedModel, s: &Situation<'_>) -> Vec<f64> {
-    let tree_rmse = model.tree().summary().grow.rmse;
-    let index = PathIndex::new(s.world, s.path);
-    s.candidates
-        .iter()
-        .map(|c| {
-            let leaf = model.leaf_stats(&index.features(s.pose, 0.0, c.s_end), c.distance);
-            // As `leaf_spread`: a leaf that fitted its few examples exactly claims no certainty.
-            let r = if tree_rmse > 0.0 {
-                leaf.rmse.max(0.1 * tree_rmse) / tree_rmse
-            } else {
-                1.0
-            };
-            r * (UNCERTAINTY_REFERENCE / leaf.n.max(1) as f64).sqrt()
-        })
-        .collect()
 }
 
 #[cfg(test)]
@@ -690,23 +772,52 @@ mod tests {
     }
 
     #[test]
-    fn exploration_by_uncertainty_goes_where_the_model_knows_least() {
-        // ε-greedy: the drawn candidate, a share ε of the time.
-        assert_eq!(explored_candidate(0.1, 0.05, 2, None), Some(2));
-        assert_eq!(explored_candidate(0.1, 0.15, 2, None), None);
-        // By uncertainty: the most uncertain candidate, with probability ε·u.
-        let u = [1.0, 4.0, 1.0];
-        assert_eq!(explored_candidate(0.1, 0.35, 0, Some(&u)), Some(1));
-        assert_eq!(explored_candidate(0.1, 0.45, 0, Some(&u)), None);
-        // A leaf the model knows as well as the reference one: explored at ε, as ε-greedy.
-        assert_eq!(explored_candidate(0.1, 0.09, 0, Some(&[1.0; 3])), Some(0));
-        assert_eq!(explored_candidate(0.1, 0.11, 0, Some(&[1.0; 3])), None);
-        // Ties go to the first from the drawn index on; certainty is capped at always.
-        assert_eq!(explored_candidate(0.1, 0.0, 2, Some(&[2.0, 1.0, 2.0])), Some(2));
-        assert_eq!(explored_candidate(0.1, 0.0, 1, Some(&[2.0, 1.0, 2.0])), Some(2));
-        assert_eq!(explored_candidate(0.5, 0.99, 0, Some(&[1.0, 30.0])), Some(1));
-        // A well-known region is explored less than ε.
-        assert_eq!(explored_candidate(0.1, 0.06, 0, Some(&[0.5, 0.4])), None);
+    fn thompson_sampling_decides_by_bootstrap_trees_fitted_in_robot_time() {
+        let w = world();
+        let mut c = OnlineConfig::new(3, ModelTreeParams::default());
+        c.refit_every = 20;
+        c.seconds_per_example = 0.5;
+        c.explore_by = ExploreBy::Thompson;
+        let many: Vec<Example> = (0..40).map(example).collect();
+        let make =
+            || OnlineLearner::new(PolicySpec::Proj(None), &w, c.clone(), many.clone(), 0).unwrap();
+        let mut l = make();
+        assert_eq!(
+            (l.members.len(), l.member_models.len()),
+            (ENSEMBLE, ENSEMBLE)
+        );
+        let json = |l: &OnlineLearner| -> Vec<String> {
+            l.member_models.iter().map(|m| m.tree().to_json()).collect()
+        };
+        // The resamples come from the seed: the same trees again; not all the full model.
+        assert_eq!(json(&l), json(&make()));
+        let full = l.model().unwrap().to_json();
+        assert!(json(&l).iter().any(|t| *t != full));
+        // A refit fits 1 + ENSEMBLE trees and takes that much robot time.
+        for i in 0..20 {
+            l.examples.push(example(100 + i));
+        }
+        l.maybe_refit(Duration::from_secs(100));
+        let ready = 100.0 + 60.0 * 0.5 * (1 + ENSEMBLE) as f64;
+        assert_eq!(l.refits()[1].ready, ready);
+        let before = json(&l);
+        l.swap_if_ready(Duration::from_secs_f64(ready));
+        assert!(l.refits()[1].swapped.is_some());
+        assert_ne!(json(&l), before, "the members are refitted too");
+        // The members follow the base policy.
+        l.set_base(PolicySpec::Proj(Some(1))).unwrap();
+        assert!(l.members.iter().all(|m| m.name() == "PROJ(1)"));
+        // ε-greedy fits no members.
+        c.explore_by = ExploreBy::Epsilon;
+        let eps = OnlineLearner::new(PolicySpec::Proj(None), &w, c, many.clone(), 0).unwrap();
+        assert!(eps.members.is_empty());
+        assert_eq!("Thompson".parse::<ExploreBy>(), Ok(ExploreBy::Thompson));
+        assert!(
+            "luck"
+                .parse::<ExploreBy>()
+                .unwrap_err()
+                .contains("thompson")
+        );
     }
 
     #[test]

@@ -441,13 +441,20 @@ mod tests {
             .iter()
             .map(|r| {
                 let e: f64 = rng.random_range(-1.0..1.0);
-                if r[0] < 5.0 { 2.0 * r[0] + 0.1 * e } else { 30.0 + 5.0 * e }
+                if r[0] < 5.0 {
+                    2.0 * r[0] + 0.1 * e
+                } else {
+                    30.0 + 5.0 * e
+                }
             })
             .collect();
         let data = Dataset::new(vec!["x".into()], "y", rows.clone(), y).unwrap();
         let tree = ModelTree::params().fit(&data).unwrap();
         let (dense, sparse) = (tree.leaf_stats(&[2.0]), tree.leaf_stats(&[8.0]));
-        assert!(sparse.n < dense.n && sparse.n <= 100, "{dense:?} {sparse:?}");
+        assert!(
+            sparse.n < dense.n && sparse.n <= 100,
+            "{dense:?} {sparse:?}"
+        );
         assert!(sparse.rmse > 10.0 * dense.rmse, "{dense:?} {sparse:?}");
         // Every training example is in exactly one leaf.
         let mut leaves: Vec<(usize, u64)> = rows

@@ -118,8 +118,7 @@ impl ModelTree {
         }
     }
 
-    /// How many training examples the leaf `x` falls into was fitted on, and their RMSE: what
-    /// the model knows there (an online learner explores where it knows least).
+    /// How many training examples the leaf `x` falls into was fitted on, and their RMSE.
     pub fn leaf_stats(&self, x: &[f64]) -> crate::LeafStats {
         match self.leaf_of(x) {
             Node::Leaf { n, rmse, .. } => crate::LeafStats { n: *n, rmse: *rmse },

@@ -6,6 +6,8 @@
 //! methods to compare over how many runs, and the statistics. Every field has a default; unknown
 //! fields are an error. Paths are relative to the experiment file.
 
+use super::method::Method;
+use crate::online::ExploreBy;
 use appeal_agent::PolicySpec;
 use appeal_learn::{LeafModel, ModelTree, ModelTreeParams, NodeFeatures, Pruning};
 use appeal_sim::WorldFile;
@@ -29,6 +31,8 @@ pub struct ExperimentConfig {
     pub collect: CollectSection,
     pub learn: LearnSection,
     pub evaluate: EvaluateSection,
+    /// How the methods that learn while they work (`proj:online`) learn.
+    pub online: OnlineSection,
     pub stats: StatsSection,
 }
 
@@ -115,8 +119,9 @@ pub enum PruningChoice {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct EvaluateSection {
-    /// The methods compared (the paper: DEFAULT, CODED, PROJ(1), PROJ).
-    pub methods: Vec<PolicySpec>,
+    /// The methods compared (the paper: DEFAULT, CODED, PROJ(1), PROJ; `proj:online` learns
+    /// while it works, see [`OnlineSection`]).
+    pub methods: Vec<Method>,
     /// How often each method drives the tour.
     pub runs: usize,
     /// Evaluate on a robot in another process instead of the in-process simulator (the
@@ -154,6 +159,33 @@ impl RobotProcess {
     }
 }
 
+/// Learning while working, for the methods named `…:online` (see [`crate::online`]). Each of
+/// their evaluation runs is one robot learning from its own tour.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OnlineSection {
+    /// Refit after this many new examples (default 100).
+    pub refit_every: usize,
+    /// ε (default 0.1): see `explore_by`.
+    pub explore: f64,
+    /// `epsilon` (ε-greedy) or `thompson` (Thompson sampling over bootstrap trees).
+    pub explore_by: ExploreBy,
+    /// Robot seconds a refit takes per example (default 0.001).
+    pub refit_cost: f64,
+    /// What each run's robot starts from: `empty` (nothing: DEFAULT until its first model) or
+    /// `collection` (the experiment's training examples, so its first model is fitted on them
+    /// before it moves and it goes on learning from there).
+    pub start: OnlineStart,
+}
+
+/// What a learning robot starts from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum OnlineStart {
+    Empty,
+    Collection,
+}
+
 /// The statistics.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -182,6 +214,7 @@ impl Default for ExperimentConfig {
             collect: CollectSection::default(),
             learn: LearnSection::default(),
             evaluate: EvaluateSection::default(),
+            online: OnlineSection::default(),
             stats: StatsSection::default(),
         }
     }
@@ -230,14 +263,28 @@ impl Default for LearnSection {
 impl Default for EvaluateSection {
     fn default() -> Self {
         EvaluateSection {
-            methods: vec![
+            methods: [
                 PolicySpec::Default,
                 PolicySpec::Coded,
                 PolicySpec::Proj(Some(1)),
                 PolicySpec::Proj(None),
-            ],
+            ]
+            .map(Method::fixed)
+            .to_vec(),
             runs: 5,
             robot: None,
+        }
+    }
+}
+
+impl Default for OnlineSection {
+    fn default() -> Self {
+        OnlineSection {
+            refit_every: crate::online::DEFAULT_REFIT_EVERY,
+            explore: crate::online::DEFAULT_EXPLORE,
+            explore_by: ExploreBy::Epsilon,
+            refit_cost: crate::online::DEFAULT_SECONDS_PER_EXAMPLE,
+            start: OnlineStart::Empty,
         }
     }
 }
@@ -363,6 +410,24 @@ impl ExperimentConfig {
                 ));
             }
         }
+        if self.online.refit_every == 0 {
+            return Err(err("online.refit_every", "must be at least 1".into()));
+        }
+        if !(0.0..=1.0).contains(&self.online.explore) {
+            return Err(err(
+                "online.explore",
+                format!("must be in [0, 1], got {}", self.online.explore),
+            ));
+        }
+        if !(self.online.refit_cost.is_finite() && self.online.refit_cost >= 0.0) {
+            return Err(err(
+                "online.refit_cost",
+                format!(
+                    "must be a finite number of seconds ≥ 0, got {}",
+                    self.online.refit_cost
+                ),
+            ));
+        }
         for (field, f) in [
             ("learn.prune_fraction", self.learn.prune_fraction),
             ("learn.test_fraction", self.learn.test_fraction),
@@ -467,6 +532,20 @@ mod tests {
         }
         let c = ExperimentConfig::parse("[stats]\nmax_failure_rate = 1\n", Path::new("e.toml"));
         assert_eq!(c.unwrap().stats.max_failure_rate, 1.0);
+        let e =
+            ExperimentConfig::parse("[online]\nexplore = 2\n", Path::new("e.toml")).unwrap_err();
+        assert!(e.to_string().contains("online.explore"), "{e}");
+        let e = ExperimentConfig::parse("[online]\nexplore_by = \"luck\"\n", Path::new("e.toml"))
+            .unwrap_err();
+        assert!(e.to_string().contains("luck"), "{e}");
+        let c = ExperimentConfig::parse(
+            "[evaluate]\nmethods = [\"default\", \"proj:online\"]\n[online]\nexplore_by = \"thompson\"\nstart = \"collection\"\n",
+            Path::new("e.toml"),
+        )
+        .unwrap();
+        assert!(c.evaluate.methods[1].online && c.online.start == OnlineStart::Collection);
+        let back = ExperimentConfig::parse(&c.to_toml(), Path::new("x.toml")).unwrap();
+        assert_eq!(back, c);
         let e = ExperimentConfig::parse("colour = 1\n", Path::new("e.toml")).unwrap_err();
         assert!(e.to_string().contains("colour"), "{e}");
         let e = ExperimentConfig::parse("[collect.world.people]\ncrowd = 3\n", Path::new("e.toml"))

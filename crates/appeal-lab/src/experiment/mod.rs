@@ -9,11 +9,15 @@
 
 pub mod checkpoint;
 pub mod config;
+pub mod method;
 pub mod pipeline;
 pub mod record;
 pub mod report;
 
-pub use config::{ExperimentConfig, ExperimentConfigError, RobotProcess};
+pub use config::{
+    ExperimentConfig, ExperimentConfigError, OnlineSection, OnlineStart, RobotProcess,
+};
+pub use method::Method;
 pub use pipeline::{
     Comparison, ExperimentError, ExperimentResult, Overrides, Progress, Silent, Stage, TourRobot,
     run_experiment, run_experiment_in,

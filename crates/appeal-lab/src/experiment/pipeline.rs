@@ -17,17 +17,22 @@
 //! comparison is withheld altogether ([`Comparison::withheld`]).
 
 use super::checkpoint::{CheckpointError, NoStore, Shard, UnitStore};
-use super::config::ExperimentConfig;
+use super::config::{ExperimentConfig, OnlineStart};
+use super::method::Method;
 use super::record::RunRecord;
-use crate::collect::{CollectOptions, collect_with, dataset, derive_seed, task_labels};
+use crate::collect::{
+    CollectOptions, Example, collect_with, dataset, derive_seed, is_example, task_labels,
+};
 use crate::mission::{MissionError, MissionOptions, MissionResult, localizer_seed, run_mission};
+use crate::online::{OnlineConfig, OnlineLearner};
 use crate::scenario::{Scenario, ScenarioError};
 use crate::stats::{
     Better, Bootstrap, Interval, PairwiseTable, RandomizedConfig, StatsError, improvement_percent,
     pairwise_table,
 };
 use appeal_agent::{
-    AgentConfig, ApproachRecord, CostModel, LearnedModel, PolicySpec, ProjectionMode,
+    AgentConfig, ApproachRecord, CostModel, ExpansionPolicy, LearnedModel, PolicySpec,
+    ProjectionMode, World,
 };
 use appeal_learn::{Calibration, LearnError, Metrics, ModelTree};
 use appeal_sim::{SimConfig, WorldFile};
@@ -51,6 +56,11 @@ pub enum ExperimentError {
     Policy {
         method: PolicySpec,
         source: appeal_agent::PolicyError,
+    },
+    #[error("{method}: {source}")]
+    Learner {
+        method: Method,
+        source: crate::online::OnlineError,
     },
     #[error("statistics: {0}")]
     Stats(#[from] StatsError),
@@ -159,7 +169,7 @@ pub struct LearnedCost {
 
 /// One evaluation run of one method.
 pub struct EvalRun {
-    pub method: PolicySpec,
+    pub method: Method,
     pub run: usize,
     pub seed: u64,
     pub result: RunRecord,
@@ -167,7 +177,7 @@ pub struct EvalRun {
 
 /// The summary of one method.
 pub struct MethodSummary {
-    pub method: PolicySpec,
+    pub method: Method,
     /// Per-run tour times, s (failed tasks included).
     pub run_totals: Vec<f64>,
     pub mean_total: f64,
@@ -399,6 +409,7 @@ pub fn run_experiment_in(
         Arc::new(LearnedModel::from_tree(model.tree.clone(), &model.origin)?);
 
     // 3. Evaluation: every method drives the closed tour `runs` times (a shard: its share).
+    let online_start = online_start(&config, &examples, &episodes_of);
     let jobs: Vec<(usize, usize)> = (0..config.evaluate.methods.len())
         .flat_map(|m| (0..config.evaluate.runs).map(move |r| (m, r)))
         .enumerate()
@@ -430,14 +441,8 @@ pub fn run_experiment_in(
             if let Some(kept) = store.run(m, r)? {
                 return done_unit(kept);
             }
-            let policy = method
-                .build(
-                    &scenario.world,
-                    derive_seed(seed, 7),
-                    Some(Arc::clone(&cost)),
-                    ProjectionMode::Synchronous,
-                )
-                .map_err(|source| ExperimentError::Policy { method, source })?;
+            let policy =
+                evaluation_policy(&config, &scenario.world, method, seed, &cost, &online_start)?;
             let result = match &tour_robot {
                 None => run_mission(&scenario, &closed, policy, seed, &options, |_| {})?,
                 Some(robot) => {
@@ -472,6 +477,76 @@ pub fn run_experiment_in(
         comparison,
         table,
     }))
+}
+
+/// The examples a learning method's robot starts from (`[online] start`): none, or the training
+/// examples of the collection.
+pub fn online_start(
+    config: &ExperimentConfig,
+    examples: &[ApproachRecord],
+    episodes_of: &[u64],
+) -> Vec<Example> {
+    if config.online.start == OnlineStart::Empty
+        || !config.evaluate.methods.iter().any(|m| m.online)
+    {
+        return Vec::new();
+    }
+    examples
+        .iter()
+        .zip(episodes_of)
+        .filter(|(r, _)| is_example(r))
+        .map(|(r, &e)| Example::of(r, e))
+        .collect()
+}
+
+/// The expansion policy of `method` in the evaluation run with `seed` (for the experiment, and
+/// to drive a run again): the policy with the experiment's model `cost`, or, learning online, a
+/// learner started from `start` ([`online_start`]).
+pub fn evaluation_policy(
+    config: &ExperimentConfig,
+    world: &Arc<World>,
+    method: Method,
+    seed: u64,
+    cost: &Arc<dyn CostModel>,
+    start: &[Example],
+) -> Result<Box<dyn ExpansionPolicy>, ExperimentError> {
+    if method.online {
+        let learner = OnlineLearner::new(
+            method.policy,
+            world,
+            online_config(config, seed),
+            start.to_vec(),
+            0,
+        )
+        .map_err(|source| ExperimentError::Learner { method, source })?;
+        return Ok(Box::new(learner.into_handle()));
+    }
+    method
+        .policy
+        .build(
+            world,
+            derive_seed(seed, 7),
+            Some(Arc::clone(cost)),
+            ProjectionMode::Synchronous,
+        )
+        .map_err(|source| ExperimentError::Policy {
+            method: method.policy,
+            source,
+        })
+}
+
+/// The online learner of a learning method's run with `seed`: the `[online]` settings, its own
+/// exploration stream, the `[learn]` parameters.
+fn online_config(config: &ExperimentConfig, seed: u64) -> OnlineConfig {
+    let o = &config.online;
+    OnlineConfig {
+        refit_every: o.refit_every,
+        explore: o.explore,
+        explore_by: o.explore_by,
+        seconds_per_example: o.refit_cost,
+        seed: derive_seed(seed, 8),
+        params: config.model_params().seed(derive_seed(seed, 9)),
+    }
 }
 
 /// Learns the cost model from the examples, holding out whole episodes (`episodes_of`, one per
@@ -536,7 +611,7 @@ pub fn learn(
 
 /// Per-task times of a method in (run, task) order, failed tasks with the time they took to give
 /// up: the raw figures, not what the methods are compared on (see [`compare`]).
-pub fn task_times(runs: &[EvalRun], method: PolicySpec) -> Vec<f64> {
+pub fn task_times(runs: &[EvalRun], method: Method) -> Vec<f64> {
     runs.iter()
         .filter(|r| r.method == method)
         .flat_map(|r| r.result.reports.iter().map(|t| t.seconds))
@@ -548,7 +623,7 @@ pub fn task_times(runs: &[EvalRun], method: PolicySpec) -> Vec<f64> {
 /// ended first) counts as [`HUNG`](crate::stress::HUNG).
 pub fn task_outcomes(
     runs: &[EvalRun],
-    method: PolicySpec,
+    method: Method,
     n_runs: usize,
     n_tasks: usize,
 ) -> Vec<Vec<Option<String>>> {
@@ -638,7 +713,7 @@ pub fn compare(
 }
 
 /// A method's task times on the compared (run, task) pairs, in their order.
-fn compared_times(runs: &[EvalRun], method: PolicySpec, pairs: &[(usize, usize)]) -> Vec<f64> {
+fn compared_times(runs: &[EvalRun], method: Method, pairs: &[(usize, usize)]) -> Vec<f64> {
     pairs
         .iter()
         .filter_map(|&(r, t)| {
@@ -829,7 +904,7 @@ mod tests {
     #[test]
     fn a_task_never_reported_is_hung() {
         // No evaluation run at all for the method: every task is missing.
-        let o = task_outcomes(&[], PolicySpec::Default, 2, 3);
+        let o = task_outcomes(&[], Method::fixed(PolicySpec::Default), 2, 3);
         assert_eq!(o.len(), 2);
         assert!(o.iter().flatten().all(|w| w.as_deref() == Some("hung")));
         assert_eq!(failures_by_reason(&o)["hung"], 6);

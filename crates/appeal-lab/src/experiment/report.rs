@@ -202,7 +202,7 @@ fn summary_json(result: &ExperimentResult) -> String {
 
 /// Every task's ETA of a projecting method, with its interval (empty for one that does not
 /// project).
-fn etas_of(result: &ExperimentResult, method: appeal_agent::PolicySpec) -> Vec<TaskEta> {
+fn etas_of(result: &ExperimentResult, method: super::Method) -> Vec<TaskEta> {
     let tree = &result.model.tree;
     result
         .runs
@@ -332,7 +332,7 @@ fn pictures(result: &ExperimentResult, dir: &Path) -> Result<(), ReportError> {
     let decision = result
         .runs
         .iter()
-        .filter(|r| matches!(r.method, appeal_agent::PolicySpec::Proj(None)))
+        .filter(|r| r.method == super::Method::fixed(appeal_agent::PolicySpec::Proj(None)))
         .find_map(|r| r.result.changed_decision.as_ref())
         .or_else(|| {
             result
@@ -436,6 +436,26 @@ fn blocks(result: &ExperimentResult) -> Vec<Block> {
             .join(", "),
         c.seed
     )));
+
+    if c.evaluate.methods.iter().any(|m| m.online) {
+        let o = &c.online;
+        b.push(Block::Para(format!(
+            "A method marked -ONLINE learns while it works: in every run the robot starts from {} \
+             and learns from each ApproachPoint of its own tour, refitting its model tree every {} \
+             examples (ready after {} robot s per example) and exploring by {} (ε = {}); until its \
+             first model it expands by DEFAULT. Its times therefore include the learning.",
+            match o.start {
+                super::OnlineStart::Empty => "no examples".to_string(),
+                super::OnlineStart::Collection => {
+                    format!("the {} training examples", result.examples.len())
+                }
+            },
+            o.refit_every,
+            o.refit_cost,
+            o.explore_by,
+            o.explore
+        )));
+    }
 
     b.push(Block::Heading(2, "Results".into()));
     let any_failed = result.summaries.iter().any(|s| s.failures > 0);
