@@ -72,6 +72,11 @@ pub enum Command {
     Drive(drive::DriveArgs),
     /// Serve the simulated robot on a web page (the deliberation layer): add navigation tasks by
     /// clicking the map, watch the plan, the projection and the robot live.
+    ///
+    /// With --learn online --data DATA.csv the robot learns while it works, as `appeal run
+    /// --learn online` does: its data set is read at the start (created when missing), its new
+    /// examples are appended after every task and when the server stops (never overwritten),
+    /// the model is refitted as it goes, and the page shows how far it got.
     Serve(serve::ServeArgs),
     /// Order delivery rounds as given, by nearest neighbour or by projected time; drive each
     /// order on the simulator and test the differences.

@@ -6,11 +6,15 @@
 //! atomically (what was there kept byte for byte, see `appeal_lab::collect::append_examples`).
 //! So the next run with the same `--data` starts where this one stopped. A file that is not such
 //! a data set is an error and is never touched, `--force` or not: it is the user's.
+//!
+//! `appeal serve` takes the same flags (`serve.rs`): its learner starts on the server's world
+//! model ([`LearnArgs::read`] first, so a bad data set is refused before anything is built, then
+//! [`DataSet::start`]), and appends after every task the page's robot ends.
 
 use anyhow::{Context, bail};
-use appeal_agent::PolicySpec;
+use appeal_agent::{PolicySpec, World};
 use appeal_lab::Scenario;
-use appeal_lab::collect::{append_examples, derive_seed, read_examples};
+use appeal_lab::collect::{Example, append_examples, derive_seed, read_examples};
 use appeal_lab::online::{
     DEFAULT_EXPLORE, DEFAULT_REFIT_EVERY, DEFAULT_SECONDS_PER_EXAMPLE, LearnerHandle, OnlineConfig,
     OnlineLearner, Refit,
@@ -18,6 +22,7 @@ use appeal_lab::online::{
 use appeal_learn::ModelTree;
 use serde::Serialize;
 use std::path::PathBuf;
+use std::sync::Arc;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum LearnMode {
@@ -77,6 +82,15 @@ pub struct LearningReport {
     model_examples: Option<usize>,
 }
 
+/// The data set of `--learn online`, read, before the learner starts.
+pub struct DataSet {
+    pub path: PathBuf,
+    pub examples: Vec<Example>,
+    /// The episode new examples are filed under: one past the data set's last.
+    pub episode: u64,
+    args: LearnArgs,
+}
+
 impl LearnArgs {
     /// The learner of `policy`, started from --data; none without --learn.
     pub fn start(
@@ -85,34 +99,72 @@ impl LearnArgs {
         scenario: &Scenario,
         seed: u64,
     ) -> anyhow::Result<Option<OnlineRun>> {
+        match self.read(seed)? {
+            Some(data) => data.start(policy, &scenario.world, seed).map(Some),
+            None => Ok(None),
+        }
+    }
+
+    /// The options checked and the data set read (none without --learn): everything that can
+    /// be refused before a world model is built (`appeal serve` builds its own).
+    pub fn read(&self, seed: u64) -> anyhow::Result<Option<DataSet>> {
         let Some(LearnMode::Online) = self.learn else {
             return Ok(None);
         };
-        let Some(data) = self.data.clone() else {
+        let Some(path) = self.data.clone() else {
             bail!(
                 "--learn online needs --data DATA.csv: the data set it starts from and appends to"
             );
         };
-        let examples = if data.exists() {
-            read_examples(&data)
-                .with_context(|| format!("--data {} cannot be learned from", data.display()))?
+        self.config(seed).validate()?;
+        let examples = if path.exists() {
+            read_examples(&path)
+                .with_context(|| format!("--data {} cannot be learned from", path.display()))?
         } else {
             Vec::new()
         };
         let episode = examples.iter().map(|e| e.episode + 1).max().unwrap_or(0);
-        let before = examples.len();
-        let config = OnlineConfig {
+        Ok(Some(DataSet {
+            path,
+            examples,
+            episode,
+            args: self.clone(),
+        }))
+    }
+
+    fn config(&self, seed: u64) -> OnlineConfig {
+        OnlineConfig {
             refit_every: self.refit_every,
             explore: self.explore,
             seconds_per_example: self.refit_cost,
             seed: derive_seed(seed, 11),
             params: ModelTree::params().seed(seed),
-        };
-        let learner = OnlineLearner::new(policy, &scenario.world, config, examples, episode)?;
+        }
+    }
+}
+
+impl DataSet {
+    /// The learner of `policy` on `world`, started from the examples (with enough of them it
+    /// fits its first model now). The examples are copied: a failed start can be tried again.
+    pub fn start(
+        &self,
+        policy: PolicySpec,
+        world: &Arc<World>,
+        seed: u64,
+    ) -> anyhow::Result<OnlineRun> {
+        let before = self.examples.len();
+        let episode = self.episode;
+        let learner = OnlineLearner::new(
+            policy,
+            world,
+            self.args.config(seed),
+            self.examples.clone(),
+            episode,
+        )?;
         println!(
             "learning online: {} examples in {} (new ones are episode {episode}){}",
             before,
-            data.display(),
+            self.path.display(),
             match learner.model() {
                 Some(m) => format!(
                     "; starting with a model of {} rules fitted on them",
@@ -121,14 +173,14 @@ impl LearnArgs {
                 None => format!("; {policy} expands by DEFAULT until a model exists"),
             }
         );
-        Ok(Some(OnlineRun {
+        Ok(OnlineRun {
             handle: learner.into_handle(),
-            data,
+            data: self.path.clone(),
             before,
             episode,
             added: 0,
-            args: self.clone(),
-        }))
+            args: self.args.clone(),
+        })
     }
 }
 
@@ -160,28 +212,47 @@ impl LearningReport {
 }
 
 impl OnlineRun {
-    /// Appends the examples learned since the last call to the data set.
+    /// Appends the examples learned since the last call to the data set. When that fails they
+    /// stay in memory, and the next call appends them with the ones learned meanwhile.
     pub fn persist(&mut self) -> anyhow::Result<()> {
-        let rows = self.handle.lock().take_new();
+        let rows = self.handle.lock().untaken().to_vec();
         if rows.is_empty() && self.data.exists() {
             return Ok(());
         }
         append_examples(&self.data, &rows)
             .with_context(|| format!("cannot append to {}", self.data.display()))?;
+        self.handle.lock().mark_taken(rows.len());
         self.added += rows.len();
         Ok(())
+    }
+
+    /// The examples the model deciding now was fitted on (none: no model yet).
+    pub fn model_examples(&self) -> Option<usize> {
+        model_examples(self.handle.lock().refits())
+    }
+
+    /// One line for people: "learning online: 412 examples (+212), model from 400 examples,
+    /// 3 refits, 9 of 96 decisions explored".
+    pub fn status(&self) -> String {
+        let l = self.handle.lock();
+        let (decisions, explored) = l.decisions();
+        let total = l.examples().len();
+        let model = model_examples(l.refits()).map_or("no model yet".to_owned(), |n| {
+            format!("model from {n} examples")
+        });
+        format!(
+            "learning online: {total} examples (+{}), {model}, {} refits, {explored} of \
+             {decisions} decisions explored",
+            total - self.before,
+            l.refits().len()
+        )
     }
 
     /// The learning's part of `summary.json`.
     pub fn report(&self) -> LearningReport {
         let l = self.handle.lock();
         let (decisions, explored) = l.decisions();
-        let model_examples = l
-            .refits()
-            .iter()
-            .rev()
-            .find(|r| r.tree.is_some() && r.swapped.is_some())
-            .map(|r| r.examples);
+        let model_examples = model_examples(l.refits());
         LearningReport {
             data: self.data.display().to_string(),
             episode: self.episode,
@@ -202,4 +273,13 @@ impl OnlineRun {
     pub fn model_json(&self) -> Option<String> {
         self.handle.lock().model().map(|m| m.to_json())
     }
+}
+
+/// The examples of the last refit swapped in: what the model deciding now was fitted on.
+fn model_examples(refits: &[Refit]) -> Option<usize> {
+    refits
+        .iter()
+        .rev()
+        .find(|r| r.tree.is_some() && r.swapped.is_some())
+        .map(|r| r.examples)
 }

@@ -5,17 +5,26 @@
 //! changes the speed and the expansion policy, and watches the robot, its laser, the people and
 //! boxes, the optimal path, the target point and the projected alternatives, and the HTN plan.
 //! Without a MAP the bundled generated office (with its goals) is used.
+//!
+//! `--learn online --data DATA.csv` (the flags of `appeal run`, [`super::online::LearnArgs`]):
+//! the robot learns while it works. One learner decides whichever policy is picked (at start and
+//! from the page's menu it only changes the learner's base policy, so its examples and model go
+//! on), its new examples are appended to the data set after every task and at the end, and the
+//! page shows its status line. The data set is read before anything is built (one that is not a
+//! data set is refused and left alone) and never overwritten, as for `run`.
 
 use std::net::{IpAddr, SocketAddr};
 use std::path::PathBuf;
 
 use anyhow::{Context, bail};
-use appeal_agent::{LearnedModel, ProjectionMode};
+use appeal_agent::{ExpansionPolicy, LearnedModel, PolicySpec, ProjectionMode};
 use appeal_core::Pose2;
 use appeal_map::{OfficeParams, generate_office, load_goals, load_map, validate_goals_for_radius};
-use appeal_web::ServeOptions;
+use appeal_web::{PolicyContext, ServeOptions};
+use std::sync::{Arc, Mutex, MutexGuard};
 
 use super::common::{ScenarioArgs, SeedArg, load_agent, load_sim};
+use super::online::{DataSet, LearnArgs, OnlineRun};
 use super::run::RobotKind;
 use super::zenoh_args::{DEFAULT_ENDPOINT, ZenohArgs, interrupt_flag};
 use appeal_zenoh::{RobotOptions, ZenohRobot};
@@ -107,6 +116,64 @@ pub struct ServeArgs {
     /// With --robot zenoh: wall-clock seconds without news after which the robot is gone.
     #[arg(long, default_value_t = 2.0, value_name = "S")]
     pub robot_timeout: f64,
+    // Learning while working: the flags of `appeal run --learn online`, one definition.
+    #[command(flatten)]
+    pub learning: LearnArgs,
+}
+
+/// `--learn online` behind the page: one learner, started at the first policy the server asks
+/// for (it needs the server's world model) and given every later one as its new base policy.
+struct ServeLearning {
+    data: DataSet,
+    seed: u64,
+    run: Mutex<Option<OnlineRun>>,
+}
+
+impl ServeLearning {
+    fn lock(&self) -> MutexGuard<'_, Option<OnlineRun>> {
+        // A panic elsewhere must not cost the examples: the state is still consistent.
+        self.run.lock().unwrap_or_else(|e| e.into_inner())
+    }
+}
+
+impl appeal_web::Learning for ServeLearning {
+    fn policy(
+        &self,
+        spec: PolicySpec,
+        ctx: &PolicyContext<'_>,
+    ) -> Result<Box<dyn ExpansionPolicy>, String> {
+        let mut run = self.lock();
+        let handle = match run.as_mut() {
+            Some(r) => {
+                r.handle.lock().set_base(spec).map_err(|e| e.to_string())?;
+                r.handle.clone()
+            }
+            None => {
+                let started = self
+                    .data
+                    .start(spec, ctx.world, self.seed)
+                    .map_err(|e| format!("{e:#}"))?;
+                let handle = started.handle.clone();
+                *run = Some(started);
+                handle
+            }
+        };
+        Ok(Box::new(handle))
+    }
+
+    fn task_ended(&self) -> Result<(), String> {
+        match &mut *self.lock() {
+            Some(r) => r.persist().map_err(|e| format!("{e:#}")),
+            None => Ok(()),
+        }
+    }
+
+    fn status(&self) -> String {
+        match &*self.lock() {
+            Some(r) => r.status(),
+            None => "learning online: not started".into(),
+        }
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -132,6 +199,27 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
         allowed_origins: args.allow_origin.clone(),
     };
     access.check()?;
+    // The learning's options and data set next: a file that is not a data set is refused (and
+    // left alone) before the world model is built.
+    let learning = match args.learning.read(args.seed.seed)? {
+        Some(data) => {
+            if args.model.is_some() {
+                bail!(
+                    "--learn online fits its own model from --data; drop --model (or learn \
+                     offline with `appeal learn`)"
+                );
+            }
+            if args.projection == Projection::Async {
+                bail!("--learn online projects synchronously; drop --projection async");
+            }
+            Some(Arc::new(ServeLearning {
+                data,
+                seed: args.seed.seed,
+                run: Mutex::new(None),
+            }))
+        }
+        None => None,
+    };
     let sc = &args.scenario;
     let (grid, goals, map_name) = match &sc.map {
         Some(path) => {
@@ -191,6 +279,7 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
     options.publish_hz = args.publish_hz;
     options.limits.max_viewers = args.max_viewers as usize;
     options.limits.max_queue = args.max_queue as usize;
+    options.learning = learning.clone().map(|l| l as Arc<dyn appeal_web::Learning>);
     if let Some(path) = &args.record.record {
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir)
@@ -230,7 +319,13 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
     println!("building the world model (segmentation, cost map) …");
     let recorded = appeal_web::serve_blocking_on(options, addr, robot, |addr| {
         println!("appeal serve: open http://{addr}/{query}  (Ctrl-C stops)");
-    })?;
+    });
+    // What was learned is saved (the simulation thread did at its end; this retries a failure
+    // there) and told before a failure to finish the recording is.
+    if let Some(run) = learning.as_ref().and_then(|l| l.lock().take()) {
+        finish_learning(run)?;
+    }
+    let recorded = recorded?;
     if remote {
         // Ctrl-C also reached the robot's interrupt flag: give the simulation thread a few
         // control periods to see it and publish the zero twist (the robot's watchdog covers
@@ -240,5 +335,23 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
     if let Some(path) = recorded {
         println!("recorded {}", path.display());
     }
+    Ok(())
+}
+
+/// Appends what is left to the data set and says what was learned.
+fn finish_learning(mut run: OnlineRun) -> anyhow::Result<()> {
+    let unsaved = run.handle.lock().untaken().len();
+    run.persist().with_context(|| {
+        format!("{unsaved} examples learned since the last task could not be saved")
+    })?;
+    println!(
+        "learned {} examples, appended to {}; {}",
+        run.added,
+        run.data.display(),
+        run.model_examples()
+            .map_or("no model yet".into(), |n| format!(
+                "model from {n} examples"
+            ))
+    );
     Ok(())
 }

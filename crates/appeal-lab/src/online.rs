@@ -364,6 +364,18 @@ impl OnlineLearner {
         self.examples[from..].to_vec()
     }
 
+    /// The examples not yet taken, in order, left untaken: append them, then
+    /// [`OnlineLearner::mark_taken`] — so a failed append loses none of them.
+    pub fn untaken(&self) -> &[Example] {
+        &self.examples[self.examples.len() - self.untaken..]
+    }
+
+    /// The first `n` of [`OnlineLearner::untaken`] are taken (examples that arrived since stay
+    /// untaken).
+    pub fn mark_taken(&mut self, n: usize) {
+        self.untaken -= n.min(self.untaken);
+    }
+
     /// Every example: the ones it started with and the new ones.
     pub fn examples(&self) -> &[Example] {
         &self.examples
@@ -590,8 +602,11 @@ mod tests {
         l.swap_if_ready(Duration::from_secs(130));
         assert_eq!(l.refits()[1].swapped, Some(130.0));
         assert!(!Arc::ptr_eq(l.model().unwrap(), &first));
+        assert_eq!(l.untaken().len(), 20);
+        l.mark_taken(5);
+        assert_eq!(l.untaken()[0].task, example(105).task);
         let new = l.take_new();
-        assert_eq!(new.len(), 20);
+        assert_eq!(new.len(), 15);
         assert!(l.take_new().is_empty());
         assert_eq!(l.examples().len(), 60);
     }

@@ -4,8 +4,9 @@
 use crate::access::Access;
 use crate::assets::{MapImages, MapInfo, MapInfoParts};
 use crate::error::{ApiError, SetupError};
+use crate::learning::Learning;
 use crate::options::{Limits, ServeOptions};
-use crate::policy::{PolicyContext, make_policy};
+use crate::policy::{PolicyContext, server_policy};
 use crate::protocol::{MAX_SPEED, MIN_SPEED};
 use crate::sim::{Action, LoopConfig, Published, Request, ServedRobot, SimLoop};
 use crate::viewer::Stats;
@@ -35,6 +36,8 @@ pub(crate) struct AppState {
     pub viewers: AtomicUsize,
     pub access: Access,
     pub stats: Stats,
+    /// Learning while working: every policy comes from it.
+    pub learning: Option<Arc<dyn Learning>>,
 }
 
 /// What building a robot may look at: the world, the simulator's configuration, the start pose,
@@ -79,6 +82,7 @@ pub(crate) fn build<R: ServedRobot>(
         limits,
         access,
         record,
+        learning,
     } = options;
     access.check()?;
     if !(speed.is_finite() && (MIN_SPEED..=MAX_SPEED).contains(&speed)) {
@@ -103,10 +107,11 @@ pub(crate) fn build<R: ServedRobot>(
         model: model.as_ref(),
         mode: projection,
     };
-    let expansion = make_policy(&policy, &ctx).map_err(|reason| SetupError::Policy {
-        name: policy.clone(),
-        reason,
-    })?;
+    let expansion =
+        server_policy(&policy, &ctx, learning.as_deref()).map_err(|reason| SetupError::Policy {
+            name: policy.clone(),
+            reason,
+        })?;
     let keep: Vec<Vec2> = goals.iter().map(Goal::position).collect();
     let robot = robot(RobotSetup {
         world: &world,
@@ -138,6 +143,7 @@ pub(crate) fn build<R: ServedRobot>(
         publish_period: Duration::from_secs_f64(1.0 / publish_hz),
         max_queue: limits.max_queue,
         model: model.clone(),
+        learning: learning.clone(),
     };
     let recorder = record
         .map(|r| {
@@ -185,6 +191,7 @@ pub(crate) fn build<R: ServedRobot>(
         viewers: AtomicUsize::new(0),
         access,
         stats: Stats::default(),
+        learning,
     }))
 }
 
@@ -221,11 +228,15 @@ impl AppState {
     /// the queue; the simulation thread refuses the order if the queue changed meanwhile.
     pub async fn reorder_by_projection(self: &Arc<Self>) -> Result<Action, ApiError> {
         let Some(model) = self.model.clone() else {
-            return Err(ApiError::BadPolicy(
+            return Err(ApiError::BadPolicy(if self.learning.is_some() {
+                "reordering by projected time needs a model file (--model), which a robot that \
+                 learns while it works does not take: its model changes as it learns"
+                    .into()
+            } else {
                 "reordering by projected time needs a learned cost model: start the server with \
                  --model model.json (made by `appeal learn`)"
-                    .into(),
-            ));
+                    .into()
+            }));
         };
         let (reply, answer) = oneshot::channel();
         self.requests
@@ -319,7 +330,7 @@ impl AppState {
             })
     }
 
-    /// Builds the expansion policy `name` (reads the model file, if it needs one).
+    /// Builds the expansion policy `name` (through the learner, when the robot learns).
     pub async fn policy(
         self: &Arc<Self>,
         name: String,
@@ -332,7 +343,7 @@ impl AppState {
                 model: app.model.as_ref(),
                 mode: app.projection,
             };
-            make_policy(&name, &ctx)
+            server_policy(&name, &ctx, app.learning.as_deref())
         })
         .await
         .map_err(|e| ApiError::Unavailable(format!("policy construction failed: {e}")))?

@@ -12,6 +12,8 @@
 //!   instead of the simulator.
 //! - [`ServeOptions`]: the map, goals, start pose, configs, seed, policy, speed and limits.
 //! - [`make_policy`]: expansion policies by name (`default`, `random`, `coded`, `proj`, `proj:K`).
+//! - [`Learning`]: a robot that learns while it works (`appeal serve --learn online`) supplies
+//!   the policies, saves its examples after every task and shows its status on the page.
 //! - [`protocol`]: the commands viewers send; [`views`], [`plan_view`]: what they are sent.
 //! - `server`: the endpoints (see its table); `sim`: the simulation thread.
 //! - [`access`]: who may watch and steer — the access token ([`Access`]) and the Origin check.
@@ -45,6 +47,7 @@ pub mod access;
 mod app;
 pub mod assets;
 pub mod error;
+pub mod learning;
 pub mod options;
 pub mod plan_view;
 pub mod policy;
@@ -57,8 +60,9 @@ pub mod views;
 
 pub use access::{Access, generate_token};
 pub use error::{ApiError, SetupError};
+pub use learning::Learning;
 pub use options::{Limits, RecordTo, ServeOptions};
-pub use policy::{POLICY_CHOICES, PolicyContext, make_policy};
+pub use policy::{POLICY_CHOICES, PolicyContext, make_policy, parse_policy};
 pub use protocol::Command;
 
 use appeal_core::Robot;

@@ -1,6 +1,7 @@
 //! What `appeal serve` is started with, checked once before anything runs.
 
 use crate::access::Access;
+use crate::learning::Learning;
 use appeal_agent::{AgentConfig, CostModel, ProjectionMode};
 use appeal_core::Pose2;
 use appeal_map::{Goal, OccupancyGrid};
@@ -77,6 +78,9 @@ pub struct ServeOptions {
     pub access: Access,
     /// Record what the page's robot does as MCAP, as `appeal run --record` does. Default: none.
     pub record: Option<RecordTo>,
+    /// Learn while working: every policy comes from it, it is told when a task ended, and its
+    /// status is shown on the page. Default: none (the policies of [`crate::make_policy`]).
+    pub learning: Option<Arc<dyn Learning>>,
 }
 
 /// Where and how to record the page's robot. The recording is finished when the server is
@@ -111,6 +115,7 @@ impl ServeOptions {
             limits: Limits::default(),
             access: Access::default(),
             record: None,
+            learning: None,
         }
     }
 }

@@ -31,13 +31,7 @@ pub fn make_policy(
     name: &str,
     ctx: &PolicyContext<'_>,
 ) -> Result<Box<dyn ExpansionPolicy>, String> {
-    let spec: PolicySpec = name
-        .parse()
-        .map_err(|e: appeal_agent::policies::UnknownPolicy| {
-            // Quote at most a short, printable part of what a viewer sent.
-            e.to_string()
-                .replace(&e.0, &crate::protocol::truncate(&e.0, 40))
-        })?;
+    let spec = parse_policy(name)?;
     if spec.needs_model() && ctx.model.is_none() {
         return Err(format!(
             "{spec} needs a learned cost model: start the server with --model model.json (made by `appeal learn`)"
@@ -45,6 +39,29 @@ pub fn make_policy(
     }
     spec.build(ctx.world, ctx.seed, ctx.model.cloned(), ctx.mode)
         .map_err(|e| e.to_string())
+}
+
+/// The policy called `name`, or why there is none (quoting at most a short, printable part of
+/// what a viewer sent).
+pub fn parse_policy(name: &str) -> Result<PolicySpec, String> {
+    name.parse()
+        .map_err(|e: appeal_agent::policies::UnknownPolicy| {
+            e.to_string()
+                .replace(&e.0, &crate::protocol::truncate(&e.0, 40))
+        })
+}
+
+/// The policy `name` as the server builds it: through `learning` when the robot learns while
+/// it works, else [`make_policy`]. Unknown names are refused alike either way.
+pub(crate) fn server_policy(
+    name: &str,
+    ctx: &PolicyContext<'_>,
+    learning: Option<&dyn crate::Learning>,
+) -> Result<Box<dyn ExpansionPolicy>, String> {
+    match learning {
+        Some(l) => l.policy(parse_policy(name)?, ctx),
+        None => make_policy(name, ctx),
+    }
 }
 
 #[cfg(test)]

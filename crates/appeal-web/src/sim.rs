@@ -162,6 +162,8 @@ pub(crate) struct LoopConfig {
     pub max_queue: usize,
     /// The cost model, for the intervals of the predicted times (none: no intervals shown).
     pub model: Option<Arc<dyn appeal_agent::CostModel>>,
+    /// Learning while working: told when a task ended, its status shown.
+    pub learning: Option<Arc<dyn crate::Learning>>,
 }
 
 /// Plan messages are sent at most this often (the tree changes a few times a second at most
@@ -198,6 +200,11 @@ struct StateMessage<'a> {
     collisions: u64,
     /// Why the simulation stopped, if it did.
     fault: Option<&'a str>,
+    /// Learning while working: its status line (none: the robot does not learn).
+    learning: Option<String>,
+    /// Why the last saving of what was learned failed (the robot goes on; retried after the
+    /// next task).
+    learning_error: Option<&'a str>,
 }
 
 #[derive(Serialize)]
@@ -222,6 +229,8 @@ pub(crate) struct SimLoop<R: ServedRobot> {
     last_plan_task: Option<u64>,
     collisions: u64,
     fault: Option<String>,
+    /// The error of the last [`crate::Learning::task_ended`], until one succeeds.
+    learning_error: Option<String>,
     seq: u64,
     plan_rev: u64,
     plan_json: Utf8Bytes,
@@ -261,6 +270,7 @@ impl<R: ServedRobot> SimLoop<R> {
             last_plan_task: None,
             collisions: 0,
             fault: None,
+            learning_error: None,
             seq: 0,
             plan_rev: 0,
             plan_json: Utf8Bytes::default(),
@@ -287,6 +297,7 @@ impl<R: ServedRobot> SimLoop<R> {
     pub fn run(mut self, requests: Receiver<Request>) {
         let finished = self.serve(&requests);
         let _ = self.robot.command(Twist::STOP);
+        self.save_learning();
         let result = self.recorder.take().map(Recorder::finish).transpose();
         if let Some(reply) = finished {
             let _ = reply.send(result);
@@ -436,11 +447,29 @@ impl<R: ServedRobot> SimLoop<R> {
                     if self.expansion.as_ref().is_some_and(|x| x.task == r.id) {
                         self.expansion = None;
                     }
+                    self.save_learning();
                 }
                 // The same plan is at `exec.last_plan()`, where the plan view reads it.
                 ExecEvent::PlanFinished(_) => {}
                 // The new path shows in the next expansion's view.
                 ExecEvent::Replanned(_) => {}
+            }
+        }
+    }
+
+    /// Saves what the robot learned. A failure is shown on the page and printed, and the robot
+    /// goes on: the learner keeps its examples and the next call tries again.
+    fn save_learning(&mut self) {
+        let Some(learning) = &self.config.learning else {
+            return;
+        };
+        match learning.task_ended() {
+            Ok(()) => self.learning_error = None,
+            Err(e) => {
+                eprintln!(
+                    "appeal serve: {e} (the examples are kept; tried again after the next task)"
+                );
+                self.learning_error = Some(e);
             }
         }
     }
@@ -591,6 +620,8 @@ impl<R: ServedRobot> SimLoop<R> {
             plan_rev: self.plan_rev,
             collisions: self.collisions,
             fault: self.fault.as_deref(),
+            learning: self.config.learning.as_ref().map(|l| l.status()),
+            learning_error: self.learning_error.as_deref(),
         };
         let state = serde_json::to_string(&msg).unwrap_or_default();
         let published = Published {

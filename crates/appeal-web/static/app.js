@@ -197,9 +197,15 @@
       const want = policyValue(st.policy);
       if (want && pol.value !== want) pol.value = want;
     }
+    // Learning while working: the status line, and a failure to save what was learned (the
+    // robot goes on; the server tries again after the next task).
+    const learning = $('learning');
+    learning.parentElement.classList.toggle('hidden', !st.learning);
+    if (st.learning) learning.textContent = st.learning;
     const fault = $('fault');
-    fault.classList.toggle('hidden', !st.fault);
-    if (st.fault) fault.textContent = st.fault;
+    const trouble = st.fault || (st.learning_error && `Not saved yet: ${st.learning_error}`);
+    fault.classList.toggle('hidden', !trouble);
+    if (trouble) fault.textContent = trouble;
     if ($('follow').checked && S.map) {
       const r = canvas.getBoundingClientRect();
       const [sx, sy] = toScreen(at.x, at.y);
@@ -213,7 +219,8 @@
 
   function policyValue(name) {
     if (!name) return null;
-    const n = name.toLowerCase();
+    // A learning robot's policy is the menu's one with -ONLINE (PROJ-ONLINE).
+    const n = name.toLowerCase().replace(/-online$/, '');
     if (n === 'proj') return 'proj';
     const m = n.match(/^proj\((\d+)\)$/);
     if (m) return `proj:${m[1]}`;
@@ -327,6 +334,12 @@
       proj.className = 'small dim';
       if (S.map.model && S.state.policy.startsWith('PROJ')) {
         proj.textContent = 'No projection for this expansion (an alternative after a failure, or the projection came late).';
+        return;
+      }
+      if (S.state.learning) {
+        proj.textContent = S.state.policy.startsWith('PROJ')
+          ? 'No projection for this expansion: the learning robot explored, or has no model yet (it expands by DEFAULT until its first refit).'
+          : `No projection: ${S.state.policy} chooses without projecting; pick proj to project with the model it learns.`;
         return;
       }
       proj.textContent = `No projection: ${S.state.policy} chooses without a learned model. Start the server with --policy proj --model model.json to see projected alternatives with predicted times.`;

@@ -818,3 +818,97 @@ async fn reorder_puts_the_queue_in_projected_order_with_intervals() {
     assert_eq!(again["order"], serde_json::json!(order));
     server.shutdown().await.unwrap();
 }
+
+/// A learner for the seam: DEFAULT decides, the first save fails, the later ones count.
+#[derive(Default)]
+struct FakeLearning {
+    asked: std::sync::Mutex<Vec<String>>,
+    saves: std::sync::atomic::AtomicUsize,
+}
+
+impl appeal_web::Learning for FakeLearning {
+    fn policy(
+        &self,
+        spec: appeal_agent::PolicySpec,
+        ctx: &appeal_web::PolicyContext<'_>,
+    ) -> Result<Box<dyn appeal_agent::ExpansionPolicy>, String> {
+        self.asked.lock().unwrap().push(spec.to_string());
+        appeal_web::make_policy("default", ctx)
+    }
+    fn task_ended(&self) -> Result<(), String> {
+        match self.saves.fetch_add(1, std::sync::atomic::Ordering::SeqCst) {
+            0 => Err("cannot append to data.csv: disk full".into()),
+            _ => Ok(()),
+        }
+    }
+    fn status(&self) -> String {
+        let saves = self.saves.load(std::sync::atomic::Ordering::SeqCst);
+        format!("learning online: {saves} saves")
+    }
+}
+
+/// With a [`appeal_web::Learning`] every policy comes from it (projecting ones need no
+/// --model; unknown names are refused as without it), it is told when each task ended and
+/// when the robot stops, its status is in the state message, and a failed save is shown while
+/// the robot goes on with its next task.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_learning_robot_gets_its_policies_from_the_learner_and_saves_after_every_task() {
+    let learning = std::sync::Arc::new(FakeLearning::default());
+    let mut o = floor_options();
+    o.speed = 50.0;
+    o.policy = "proj".into();
+    o.learning = Some(learning.clone());
+    let server = serve(o).await;
+    let addr = server.addr();
+    let s = state(addr).await;
+    assert_eq!(s["learning"], "learning online: 0 saves", "{s}");
+    assert!(s["learning_error"].is_null(), "{s}");
+    let r = post(
+        addr,
+        "/api/command",
+        r#"{"cmd": "policy", "name": "proj:1"}"#,
+    )
+    .await;
+    assert_eq!(r.status, 200, "{}", r.text());
+    let r = post(
+        addr,
+        "/api/command",
+        r#"{"cmd": "policy", "name": "fastest"}"#,
+    )
+    .await;
+    assert_eq!(r.status, 422, "{}", r.text());
+    assert!(
+        r.message().contains("unknown expansion policy"),
+        "{}",
+        r.text()
+    );
+    assert_eq!(*learning.asked.lock().unwrap(), ["PROJ", "PROJ(1)"]);
+
+    let first = post(addr, "/api/tasks", r#"{"goal": "B"}"#).await.json()["task"]["id"]
+        .as_u64()
+        .unwrap();
+    let failed = wait_for(addr, WAIT, "the first save to fail", |s| {
+        !s["learning_error"].is_null()
+    })
+    .await;
+    assert_eq!(task(&failed, first).unwrap()["state"], "done", "{failed}");
+    assert!(
+        failed["learning_error"]
+            .as_str()
+            .unwrap()
+            .contains("disk full"),
+        "{failed}"
+    );
+    assert!(failed["fault"].is_null(), "the robot goes on: {failed}");
+    let second = post(addr, "/api/tasks", r#"{"goal": "A"}"#).await.json()["task"]["id"]
+        .as_u64()
+        .unwrap();
+    let saved = wait_for(addr, WAIT, "the second task and its save", |s| {
+        task(s, second).is_some_and(|t| t["state"] == "done") && s["learning_error"].is_null()
+    })
+    .await;
+    assert_eq!(saved["learning"], "learning online: 2 saves", "{saved}");
+    server.stop_robot().await.unwrap();
+    assert_eq!(learning.saves.load(std::sync::atomic::Ordering::SeqCst), 3);
+    server.shutdown().await.unwrap();
+}
