@@ -479,9 +479,10 @@ impl<R: ServedRobot> SimLoop<R> {
         match r {
             Request::Act { action, reply } => {
                 let result = self.act(action);
-                let _ = reply.send(result);
-                // Show the change at once rather than at the next frame.
+                // Show the change at once rather than at the next frame, and before the reply:
+                // a viewer that asks for the state once answered sees what it changed.
                 self.publish(Instant::now());
+                let _ = reply.send(result);
             }
             Request::Finish { reply } => return Some(reply),
             Request::Plan { reply } => {

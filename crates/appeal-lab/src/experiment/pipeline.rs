@@ -60,7 +60,7 @@ pub enum ExperimentError {
     #[error("{method}: {source}")]
     Learner {
         method: Method,
-        source: crate::online::OnlineError,
+        source: Box<crate::online::OnlineError>,
     },
     #[error("statistics: {0}")]
     Stats(#[from] StatsError),
@@ -518,7 +518,10 @@ pub fn evaluation_policy(
             start.to_vec(),
             0,
         )
-        .map_err(|source| ExperimentError::Learner { method, source })?;
+        .map_err(|source| ExperimentError::Learner {
+            method,
+            source: Box::new(source),
+        })?;
         return Ok(Box::new(learner.into_handle()));
     }
     method
