@@ -200,3 +200,51 @@ fn a_data_set_that_is_not_one_is_named_and_left_alone() {
     assert!(text(&o).contains("--explore 1.5"), "{}", text(&o));
     assert!(!new.exists());
 }
+
+#[test]
+fn thompson_sampling_explores_by_the_models_uncertainty_and_repeats_itself() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |name: &str| {
+        let data = dir.path().join(format!("{name}.csv"));
+        let out = dir.path().join(name);
+        let o = learn(&data, &out, &["--explore-by", "thompson"]);
+        assert!(o.status.success(), "{}", text(&o));
+        (data, out)
+    };
+    let (d1, o1) = run("a");
+    let l = summary(&o1)["learning"].clone();
+    assert_eq!(l["explore_by"], "thompson");
+    assert!(
+        l["refits"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|r| !r["swapped"].is_null()),
+        "{l}"
+    );
+    // The same seed: the same bootstrap trees, the same draws, the same run.
+    let (d2, o2) = run("b");
+    assert_eq!(std::fs::read(&d1).unwrap(), std::fs::read(&d2).unwrap());
+    assert_eq!(
+        std::fs::read(o1.join("approach_points.jsonl")).unwrap(),
+        std::fs::read(o2.join("approach_points.jsonl")).unwrap()
+    );
+    let learned = |o: &Path| {
+        let mut l = summary(o)["learning"].clone();
+        l["data"] = serde_json::Value::Null;
+        l
+    };
+    assert_eq!(learned(&o1), learned(&o2));
+    // An unknown way to explore is named with the ones there are.
+    let o = learn(
+        &dir.path().join("c.csv"),
+        &dir.path().join("c"),
+        &["--explore-by", "luck"],
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(
+        text(&o).contains("luck") && text(&o).contains("thompson"),
+        "{}",
+        text(&o)
+    );
+}
