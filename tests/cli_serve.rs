@@ -106,17 +106,7 @@ fn the_token_from_the_environment_is_printed_with_the_url_and_required() {
 }
 
 fn post(addr: SocketAddr, path: &str, body: &str) -> String {
-    let mut s = TcpStream::connect(addr).expect("connect");
-    s.set_read_timeout(Some(Duration::from_secs(20))).unwrap();
-    write!(
-        s,
-        "POST {path} HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\nContent-Type: application/json\r\nContent-Length: {}\r\n\r\n{body}",
-        body.len()
-    )
-    .unwrap();
-    let mut raw = String::new();
-    let _ = s.read_to_string(&mut raw);
-    raw
+    request(addr, "POST", path, body)
 }
 
 /// `serve --record`: the page's robot is recorded until SIGTERM, which stops it and finishes
