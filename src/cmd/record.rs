@@ -141,7 +141,7 @@ pub fn record_experiment(
                 record_scan_every: 1,
             };
             let mut recorder = start(&path, &args, force, &spec)?;
-            let policy = evaluation_policy(
+            let (policy, _) = evaluation_policy(
                 &result.config,
                 &result.scenario.world,
                 run.method,

@@ -19,12 +19,12 @@
 use super::checkpoint::{CheckpointError, NoStore, Shard, UnitStore};
 use super::config::{ExperimentConfig, OnlineStart};
 use super::method::Method;
-use super::record::RunRecord;
+use super::record::{RunLearning, RunRecord};
 use crate::collect::{
     CollectOptions, Example, collect_with, dataset, derive_seed, is_example, task_labels,
 };
 use crate::mission::{MissionError, MissionOptions, MissionResult, localizer_seed, run_mission};
-use crate::online::{OnlineConfig, OnlineLearner};
+use crate::online::{LearnerHandle, OnlineConfig, OnlineLearner};
 use crate::scenario::{Scenario, ScenarioError};
 use crate::stats::{
     Better, Bootstrap, Interval, PairwiseTable, RandomizedConfig, StatsError, improvement_percent,
@@ -441,7 +441,7 @@ pub fn run_experiment_in(
             if let Some(kept) = store.run(m, r)? {
                 return done_unit(kept);
             }
-            let policy =
+            let (policy, learner) =
                 evaluation_policy(&config, &scenario.world, method, seed, &cost, &online_start)?;
             let result = match &tour_robot {
                 None => run_mission(&scenario, &closed, policy, seed, &options, |_| {})?,
@@ -451,7 +451,11 @@ pub fn run_experiment_in(
                     robot.drive(&scenario, &closed, exec, start, seed, &options)?
                 }
             };
-            let record = RunRecord::of(&result, default_index);
+            let mut record = RunRecord::of(&result, default_index);
+            record.learning = learner.map(|l| {
+                let before = online_start.len();
+                RunLearning::of(&l.lock(), before, &result.reports)
+            });
             store.save_run(m, r, &record)?;
             done_unit(record)
         })
@@ -501,7 +505,7 @@ pub fn online_start(
 
 /// The expansion policy of `method` in the evaluation run with `seed` (for the experiment, and
 /// to drive a run again): the policy with the experiment's model `cost`, or, learning online, a
-/// learner started from `start` ([`online_start`]).
+/// learner started from `start` ([`online_start`]), whose handle comes with it.
 pub fn evaluation_policy(
     config: &ExperimentConfig,
     world: &Arc<World>,
@@ -509,7 +513,7 @@ pub fn evaluation_policy(
     seed: u64,
     cost: &Arc<dyn CostModel>,
     start: &[Example],
-) -> Result<Box<dyn ExpansionPolicy>, ExperimentError> {
+) -> Result<(Box<dyn ExpansionPolicy>, Option<LearnerHandle>), ExperimentError> {
     if method.online {
         let learner = OnlineLearner::new(
             method.policy,
@@ -522,9 +526,10 @@ pub fn evaluation_policy(
             method,
             source: Box::new(source),
         })?;
-        return Ok(Box::new(learner.into_handle()));
+        let handle = learner.into_handle();
+        return Ok((Box::new(handle.clone()), Some(handle)));
     }
-    method
+    let policy = method
         .policy
         .build(
             world,
@@ -535,7 +540,8 @@ pub fn evaluation_policy(
         .map_err(|source| ExperimentError::Policy {
             method: method.policy,
             source,
-        })
+        })?;
+    Ok((policy, None))
 }
 
 /// The online learner of a learning method's run with `seed`: the `[online]` settings, its own

@@ -30,6 +30,47 @@ pub struct RunRecord {
     /// checkpoints written before ETAs were kept.
     #[serde(default)]
     pub etas: Vec<Option<f64>>,
+    /// What a method that learns while it works learned in this run (none for the others).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub learning: Option<RunLearning>,
+}
+
+/// What a learning run learned: examples, refits, decisions and how many explored, and when its
+/// first model decided.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct RunLearning {
+    /// Examples the robot started from and learned.
+    pub examples_before: usize,
+    pub examples_learned: usize,
+    /// Refits whose model was swapped in.
+    pub models: usize,
+    pub decisions: u64,
+    pub explored: u64,
+    /// The tour's task (0-based) during which the first model was swapped in; none when the tour
+    /// ended first.
+    pub first_model_task: Option<usize>,
+}
+
+impl RunLearning {
+    /// The learning of `learner` over the tasks `reports`.
+    pub fn of(
+        learner: &crate::online::OnlineLearner,
+        before: usize,
+        reports: &[TaskReport],
+    ) -> Self {
+        let (decisions, explored) = learner.decisions();
+        let swapped: Vec<f64> = learner.refits().iter().filter_map(|r| r.swapped).collect();
+        RunLearning {
+            examples_before: before,
+            examples_learned: learner.examples().len() - before,
+            models: swapped.len(),
+            decisions,
+            explored,
+            first_model_task: swapped
+                .first()
+                .and_then(|&t| reports.iter().position(|r| t <= r.ended)),
+        }
+    }
 }
 
 /// The reproducible part of a projecting policy's statistics.
@@ -114,6 +155,7 @@ impl RunRecord {
                         .map(|p| p.predicted_total)
                 })
                 .collect(),
+            learning: None,
         }
     }
 

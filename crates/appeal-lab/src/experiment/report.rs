@@ -11,6 +11,7 @@
 //! [pipeline](super::pipeline) docs); `pvalues.csv` is then not written.
 
 use super::pipeline::{EvalRun, ExperimentResult, reasons_text};
+use super::record::RunLearning;
 use crate::calibration::{
     Series, TaskEta, eta_coverage, levels_of, reliability_png, table_header, table_rows,
 };
@@ -172,6 +173,7 @@ fn summary_json(result: &ExperimentResult) -> String {
                 "approach_points": s.approaches,
                 "projection": s.projection,
                 "task_etas": etas_of(result, s.method),
+                "learning": learning_of(result, s.method),
             })
         })
         .collect();
@@ -198,6 +200,56 @@ fn summary_json(result: &ExperimentResult) -> String {
         "method_names": result.summaries.iter().map(|s| s.method.to_string()).collect::<Vec<_>>(),
     });
     serde_json::to_string_pretty(&value).unwrap_or_default()
+}
+
+/// What each run of a method that learns online learned, in run order (none for the others).
+fn learning_of(result: &ExperimentResult, method: super::Method) -> Option<Vec<RunLearning>> {
+    method.online.then(|| {
+        result
+            .runs
+            .iter()
+            .filter(|r| r.method == method)
+            .filter_map(|r| r.result.learning)
+            .collect()
+    })
+}
+
+/// One sentence per learning method: what its runs learned, when their first model decided,
+/// how much they explored.
+fn learning_sentences(result: &ExperimentResult) -> Vec<String> {
+    result
+        .summaries
+        .iter()
+        .filter_map(|s| {
+            let runs = learning_of(result, s.method)?;
+            if runs.is_empty() {
+                return None;
+            }
+            let n = runs.len() as f64;
+            let mean = |f: &dyn Fn(&RunLearning) -> f64| runs.iter().map(f).sum::<f64>() / n;
+            let firsts: Vec<usize> = runs.iter().filter_map(|r| r.first_model_task).collect();
+            let decisions: u64 = runs.iter().map(|r| r.decisions).sum();
+            let explored: u64 = runs.iter().map(|r| r.explored).sum();
+            Some(format!(
+                "{}: per run {:.0} examples learned and {:.1} models swapped in; the first model \
+                 decided from task {} of the tour on ({} of {} runs had one); {} of {} decisions \
+                 explored ({:.1} %).",
+                s.method,
+                mean(&|r| r.examples_learned as f64),
+                mean(&|r| r.models as f64),
+                match (firsts.iter().min(), firsts.iter().max()) {
+                    (Some(a), Some(b)) if a == b => format!("{}", a + 1),
+                    (Some(a), Some(b)) => format!("{}–{}", a + 1, b + 1),
+                    _ => "–".into(),
+                },
+                firsts.len(),
+                runs.len(),
+                explored,
+                decisions,
+                100.0 * explored as f64 / decisions.max(1) as f64
+            ))
+        })
+        .collect()
 }
 
 /// Every task's ETA of a projecting method, with its interval (empty for one that does not
@@ -443,7 +495,7 @@ fn blocks(result: &ExperimentResult) -> Vec<Block> {
             "A method marked -ONLINE learns while it works: in every run the robot starts from {} \
              and learns from each ApproachPoint of its own tour, refitting its model tree every {} \
              examples (ready after {} robot s per example) and exploring by {} (ε = {}); until its \
-             first model it expands by DEFAULT. Its times therefore include the learning.",
+             first model it expands by DEFAULT. Its times therefore include the learning. {}",
             match o.start {
                 super::OnlineStart::Empty => "no examples".to_string(),
                 super::OnlineStart::Collection => {
@@ -453,7 +505,8 @@ fn blocks(result: &ExperimentResult) -> Vec<Block> {
             o.refit_every,
             o.refit_cost,
             o.explore_by,
-            o.explore
+            o.explore,
+            learning_sentences(result).join(" ")
         )));
     }
 
