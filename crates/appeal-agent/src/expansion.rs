@@ -293,6 +293,11 @@ pub fn candidates(config: &AgentConfig, path: &Path, goal: Vec2) -> Vec<Candidat
 /// Expansion `index` from arc length `s0` of `path`: its target T `expansions[index]` ahead (the
 /// goal when the path ends sooner) and its projected end point P.
 ///
+/// A T the state at `s0` already lies within the precision (plus [`MIN_PROGRESS`]) of — the path
+/// turns back around something in the way — would be "reached" at once without a move, and the
+/// next expansion would find the same T: instead T is the first point beyond that distance along
+/// the path (the goal when the path never leaves it).
+///
 /// The one definition of an ApproachPoint: MDPgoto expands it from the robot (`s0 = 0`) and plan
 /// projection scores it from every projected state, so what projection scores is, by
 /// construction, what executes.
@@ -305,12 +310,24 @@ pub fn candidate(
 ) -> Candidate {
     let length = path.length();
     let distance = config.expansions[index];
-    let reaches_goal = s0 + distance >= length;
+    let mut s_target = s0 + distance;
+    if s_target < length
+        && let Some(start) = path.point_at(s0)
+    {
+        let reach = config.approach_precision + MIN_PROGRESS;
+        if path
+            .point_at(s_target)
+            .is_some_and(|t| t.distance(start) <= reach)
+        {
+            s_target = first_beyond_from(path, s_target, start, reach).unwrap_or(length);
+        }
+    }
+    let reaches_goal = s_target >= length;
     let (target, precision, s_target) = if reaches_goal {
         (goal, config.goal_tolerance, length)
     } else {
-        let t = path.point_at(s0 + distance).unwrap_or(goal);
-        (t, config.approach_precision, s0 + distance)
+        let t = path.point_at(s_target).unwrap_or(goal);
+        (t, config.approach_precision, s_target)
     };
     let s_end = first_within_from(path, s0, target, precision)
         .unwrap_or(s_target)
@@ -338,6 +355,43 @@ impl Candidate {
         };
         (end, theta)
     }
+}
+
+/// How much farther than its precision an ApproachPoint's target must lie from where it starts,
+/// m: a step must move the robot.
+pub const MIN_PROGRESS: f64 = 0.1;
+
+/// The first arc length after `s_from` at which `path` is farther than `d` from `center`, given
+/// that the path at `s_from` is within `d` of it.
+fn first_beyond_from(path: &Path, s_from: f64, center: Vec2, d: f64) -> Option<f64> {
+    let pts = path.points();
+    let arc = path.arc_lengths();
+    let mut a = path.point_at(s_from)?;
+    let mut sa = s_from;
+    let mut i = arc.partition_point(|&s| s <= s_from).saturating_sub(1);
+    while i + 1 < pts.len() {
+        let b = pts[i + 1];
+        let ab = b - a;
+        let len = ab.norm();
+        if len > 0.0 {
+            // |a + u·t̂ − center|² = d²: the larger root is where the segment leaves the disc.
+            let dir = ab * (1.0 / len);
+            let w = a - center;
+            let bq = w.dot(dir);
+            let disc = bq * bq - (w.norm_squared() - d * d);
+            if disc >= 0.0 {
+                let u = -bq + disc.sqrt();
+                if u < len {
+                    // Just beyond the circle, so the target is strictly farther than `d`.
+                    return Some((sa + u.max(0.0) + 1e-6).min(arc[i + 1]));
+                }
+            }
+        }
+        sa = arc[i + 1];
+        a = b;
+        i += 1;
+    }
+    None
 }
 
 /// The first arc length at or after `s0` at which `path` is within `d` of `target`
@@ -390,6 +444,48 @@ mod tests {
         assert_eq!(attempt_order(0, 3), vec![0, 1, 2]);
         assert_eq!(attempt_order(1, 3), vec![1, 0, 2]);
         assert_eq!(attempt_order(2, 3), vec![2, 1, 0]);
+    }
+
+    /// Yujin R&D office among people (`appeal stress … --world exp1-people.toml --tasks 300
+    /// --policy default`, the one failure: lab→upper_room timed out after 234.5 s and 16 498
+    /// ApproachPoints): the optimal path looped around an obstacle in the way, its point 1 m
+    /// ahead lay 0.37 m from the robot, within the precision 0.5, so every ApproachPoint was done
+    /// at once without a move. The path is the one of the execution log.
+    #[test]
+    fn a_target_the_robot_already_stands_at_is_moved_on_along_the_path() {
+        let p = |x, y| Vec2::new(x, y);
+        let path = Path::from_points(vec![
+            p(8.6788, 3.9285),
+            p(8.525, 4.125),
+            p(8.325, 3.975),
+            p(8.325, 3.775),
+            p(8.5558, 3.5827),
+            p(8.7, 2.0),
+            p(8.7, 0.0),
+        ]);
+        let config = AgentConfig::default();
+        assert_eq!(config.approach_precision, 0.5);
+        let goal = p(8.7, 0.0);
+        let start = p(8.6788, 3.9285);
+        let c = candidate(&config, &path, goal, 0.0, 0);
+        assert!(!c.reaches_goal);
+        assert!(
+            c.target.distance(start) > config.approach_precision + MIN_PROGRESS - 1e-9,
+            "{c:?}"
+        );
+        assert!(c.s_end > 0.0 && c.s_target > 1.0, "{c:?}");
+        // Every candidate moves the robot.
+        for cand in candidates(&config, &path, goal) {
+            assert!(cand.target.distance(start) > config.approach_precision, "{cand:?}");
+        }
+        // A path that never leaves the start's neighbourhood: the goal itself.
+        let tight = Path::from_points(vec![p(0.0, 0.0), p(0.3, 0.0), p(0.3, 0.3), p(0.0, 0.3)]);
+        let g = candidate(&config, &tight, p(0.0, 0.3), 0.0, 0);
+        assert!(g.reaches_goal && g.target == p(0.0, 0.3), "{g:?}");
+        // A straight path is as before: T 1 m ahead.
+        let straight = Path::from_points(vec![p(0.0, 0.0), p(5.0, 0.0)]);
+        let s = candidate(&config, &straight, p(5.0, 0.0), 0.0, 0);
+        assert_eq!((s.s_target, s.target), (1.0, p(1.0, 0.0)));
     }
 
     #[test]
