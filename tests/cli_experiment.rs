@@ -156,9 +156,15 @@ fn a_method_that_learns_online_is_compared_and_its_runs_drive_again_the_same() {
     let methods = summary["methods"].as_array().unwrap();
     assert!(methods[0]["learning"].is_null(), "DEFAULT learns nothing");
     let learned = &methods[2]["learning"][0];
-    assert!(learned["examples_learned"].as_u64().unwrap() > 5, "{learned}");
+    assert!(
+        learned["examples_learned"].as_u64().unwrap() > 5,
+        "{learned}"
+    );
     assert!(learned["models"].as_u64().unwrap() >= 1, "{learned}");
-    assert_eq!(learned["first_model_task"], 0, "refits every 5 examples: in task 1");
+    assert_eq!(
+        learned["first_model_task"], 0,
+        "refits every 5 examples: in task 1"
+    );
     assert!(out.join("recordings/proj-online-run0.mcap").exists());
     // The same experiment again: the same times, bit for bit.
     let (again, _, out2, _dir2) = experiment(&text, &["--runs", "1"]);

@@ -476,7 +476,10 @@ mod tests {
         assert!(c.s_end > 0.0 && c.s_target > 1.0, "{c:?}");
         // Every candidate moves the robot.
         for cand in candidates(&config, &path, goal) {
-            assert!(cand.target.distance(start) > config.approach_precision, "{cand:?}");
+            assert!(
+                cand.target.distance(start) > config.approach_precision,
+                "{cand:?}"
+            );
         }
         // A path that never leaves the start's neighbourhood: the goal itself.
         let tight = Path::from_points(vec![p(0.0, 0.0), p(0.3, 0.0), p(0.3, 0.3), p(0.0, 0.3)]);

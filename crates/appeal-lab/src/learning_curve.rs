@@ -154,6 +154,40 @@ impl Curve {
             .map(|i| online[i])
     }
 
+    /// How much the online robot explored as it learned: for each stretch between two of the
+    /// curve's example counts, (from, to, decisions, explored), from the refits' counts when they
+    /// were asked for (a refit is asked for at every `refit_every` examples) and the totals.
+    pub fn explored_by_stretch(&self) -> Vec<(usize, usize, u64, u64)> {
+        // Cumulative (decisions, explored) when the robot had `n` examples: at the last refit
+        // asked for by then (0 before the first), the totals at the end.
+        let at = |n: usize| -> (u64, u64) {
+            if n >= self.online_examples {
+                return (self.online_decisions, self.online_explored);
+            }
+            self.refits
+                .iter()
+                .rfind(|r| r.examples <= n)
+                .map_or((0, 0), |r| (r.decisions, r.explored))
+        };
+        let mut bounds: Vec<usize> = self.points().into_iter().filter(|&n| n > 0).collect();
+        bounds.insert(0, 0);
+        bounds
+            .windows(2)
+            .map(|w| {
+                let ((d0, e0), (d1, e1)) = (at(w[0]), at(w[1]));
+                (w[0], w[1], d1 - d0, e1 - e0)
+            })
+            .collect()
+    }
+
+    /// The example counts of the curve, increasing.
+    fn points(&self) -> Vec<usize> {
+        let mut p: Vec<usize> = self.rows.iter().map(|r| r.examples).collect();
+        p.sort_unstable();
+        p.dedup();
+        p
+    }
+
     /// The curve as CSV, one row per point.
     pub fn to_csv(&self) -> String {
         let mut w = csv::Writer::from_writer(Vec::new());
@@ -238,6 +272,19 @@ impl Curve {
             self.online_seconds,
             self.refits.len()
         ));
+        let stretches: Vec<String> = self
+            .explored_by_stretch()
+            .iter()
+            .filter(|(_, _, d, _)| *d > 0)
+            .map(|(a, b, d, e)| format!("{a}–{b}: {:.1} % of {d}", 100.0 * *e as f64 / *d as f64))
+            .collect();
+        if !stretches.is_empty() {
+            s.push_str(&format!(
+                "Decisions explored while the robot learned its examples (by {}): {}.\n\n",
+                self.explore_by,
+                stretches.join("; ")
+            ));
+        }
         s.push_str(&match self.online_significant_from() {
             Some(r) => format!(
                 "Online PROJ beats DEFAULT significantly (p < {}) from {} examples on, after {} \
@@ -660,6 +707,17 @@ resamples = 99
         let online = at(Arm::Online, 30);
         assert!((10..30).contains(&online.model_examples), "{online:?}");
         assert!(at(Arm::Online, 12).tasks <= online.tasks);
+        // The explored decisions, stretch by stretch, add up to all of them.
+        let stretches = curve.explored_by_stretch();
+        assert_eq!(
+            stretches.iter().map(|s| (s.0, s.1)).collect::<Vec<_>>(),
+            [(0, 12), (12, 30)]
+        );
+        let (d, e) = stretches
+            .iter()
+            .fold((0, 0), |(d, e), s| (d + s.2, e + s.3));
+        assert!(d <= curve.online_decisions && e <= curve.online_explored);
+        assert!(curve.to_markdown().contains("Decisions explored while"));
         let csv = curve.to_csv();
         assert!(csv.starts_with("arm,examples,model_examples,tasks,"));
         assert_eq!(csv.lines().count(), 7);

@@ -192,6 +192,9 @@ pub struct Refit {
     pub rules: Option<usize>,
     /// Why the fit failed (the robot kept the model it had).
     pub error: Option<String>,
+    /// Decisions taken and explored when it was asked for (how exploration went over time).
+    pub decisions: u64,
+    pub explored: u64,
     /// The fitted tree.
     #[serde(skip)]
     pub tree: Option<Arc<ModelTree>>,
@@ -331,6 +334,8 @@ impl OnlineLearner {
                 swapped: None,
                 rules: None,
                 error: None,
+                decisions: 0,
+                explored: 0,
                 tree: None,
             });
             // A fit that fails (too few distinct examples, say) leaves the robot without a model,
@@ -446,6 +451,8 @@ impl OnlineLearner {
             swapped: None,
             rules: None,
             error: None,
+            decisions: self.decisions,
+            explored: self.explored,
             tree: None,
         });
         self.pending = Some(Pending {
