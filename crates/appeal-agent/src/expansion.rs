@@ -364,68 +364,84 @@ pub const MIN_PROGRESS: f64 = 0.1;
 /// The first arc length after `s_from` at which `path` is farther than `d` from `center`, given
 /// that the path at `s_from` is within `d` of it.
 fn first_beyond_from(path: &Path, s_from: f64, center: Vec2, d: f64) -> Option<f64> {
-    let pts = path.points();
-    let arc = path.arc_lengths();
-    let mut a = path.point_at(s_from)?;
-    let mut sa = s_from;
-    let mut i = arc.partition_point(|&s| s <= s_from).saturating_sub(1);
-    while i + 1 < pts.len() {
-        let b = pts[i + 1];
-        let ab = b - a;
-        let len = ab.norm();
-        if len > 0.0 {
-            // |a + u·t̂ − center|² = d²: the larger root is where the segment leaves the disc.
-            let dir = ab * (1.0 / len);
-            let w = a - center;
-            let bq = w.dot(dir);
-            let disc = bq * bq - (w.norm_squared() - d * d);
-            if disc >= 0.0 {
-                let u = -bq + disc.sqrt();
-                if u < len {
-                    // Just beyond the circle, so the target is strictly farther than `d`.
-                    return Some((sa + u.max(0.0) + 1e-6).min(arc[i + 1]));
-                }
-            }
-        }
-        sa = arc[i + 1];
-        a = b;
-        i += 1;
-    }
-    None
+    let start = path.point_at(s_from)?;
+    along_circle(path, s_from, start, center, d, |c| {
+        // The larger root is where the segment leaves the disc.
+        let u = -c.bq + c.disc.sqrt();
+        // Just beyond the circle, so the target is strictly farther than `d`.
+        (u < c.len).then(|| (c.sa + u.max(0.0) + 1e-6).min(c.sb))
+    })
 }
 
 /// The first arc length at or after `s0` at which `path` is within `d` of `target`
 /// ([`Path::first_within`] from `s0` on).
 fn first_within_from(path: &Path, s0: f64, target: Vec2, d: f64) -> Option<f64> {
-    let pts = path.points();
-    let arc = path.arc_lengths();
-    if pts.is_empty() || d.is_nan() || d < 0.0 {
+    if path.points().is_empty() || d.is_nan() || d < 0.0 {
         return None;
     }
     let start = path.point_at(s0)?;
     if start.distance(target) <= d {
         return Some(s0);
     }
-    // The segment containing s0.
-    let mut i = arc.partition_point(|&s| s <= s0).saturating_sub(1);
+    along_circle(path, s0, start, target, d, |c| {
+        // The smallest root in [0, len].
+        let u = if c.cq <= 0.0 {
+            0.0
+        } else {
+            -c.bq - c.disc.sqrt()
+        };
+        (0.0..=c.len).contains(&u).then_some(c.sa + u)
+    })
+}
+
+/// One segment of a path against a circle: |a + u·t̂ − center|² = d² is u² + 2·bq·u + cq = 0,
+/// with roots −bq ± √disc; the segment runs from arc length `sa` (u = 0) to `sb` (u = len).
+struct SegmentCircle {
+    bq: f64,
+    cq: f64,
+    disc: f64,
+    len: f64,
+    sa: f64,
+    sb: f64,
+}
+
+/// Walks `path` from arc length `s_from` (the point `start`) segment by segment until `hit`
+/// answers an arc length, for segments that meet the circle of radius `d` about `center`.
+fn along_circle(
+    path: &Path,
+    s_from: f64,
+    start: Vec2,
+    center: Vec2,
+    d: f64,
+    hit: impl Fn(SegmentCircle) -> Option<f64>,
+) -> Option<f64> {
+    let pts = path.points();
+    let arc = path.arc_lengths();
+    // The segment containing s_from.
+    let mut i = arc.partition_point(|&s| s <= s_from).saturating_sub(1);
     let mut a = start;
-    let mut sa = s0;
+    let mut sa = s_from;
     while i + 1 < pts.len() {
         let b = pts[i + 1];
         let ab = b - a;
         let len = ab.norm();
         if len > 0.0 {
-            // |a + u·t̂ − target|² = d², smallest root u in [0, len].
             let dir = ab * (1.0 / len);
-            let w = a - target;
+            let w = a - center;
             let bq = w.dot(dir);
             let cq = w.norm_squared() - d * d;
             let disc = bq * bq - cq;
-            if disc >= 0.0 {
-                let u = if cq <= 0.0 { 0.0 } else { -bq - disc.sqrt() };
-                if (0.0..=len).contains(&u) {
-                    return Some(sa + u);
-                }
+            if disc >= 0.0
+                && let Some(s) = hit(SegmentCircle {
+                    bq,
+                    cq,
+                    disc,
+                    len,
+                    sa,
+                    sb: arc[i + 1],
+                })
+            {
+                return Some(s);
             }
         }
         sa = arc[i + 1];
